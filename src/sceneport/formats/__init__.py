@@ -1,0 +1,81 @@
+"""The format registry: names, extensions, content sniffers, readers, writers.
+
+Each format module registers itself here; `get_format` fails with a named
+error listing what exists (pandoc's `getReader`)."""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass, field
+from typing import Callable
+
+from ..diagnostics import SceneError
+
+
+@dataclass
+class Format:
+    name: str
+    extensions: tuple[str, ...]
+    description: str
+    read: Callable | None = None  # (path, diagnostics) -> Scene
+    write: Callable | None = None  # (scene, Output, diagnostics, main_name) -> main name
+    sniff: Callable[[str], bool] | None = None  # (first bytes as text) -> bool
+    status: dict = field(default_factory=dict)  # what it supports today, for `formats` and the README
+
+
+FORMATS: dict[str, Format] = {}
+
+
+def register(fmt: Format) -> Format:
+    FORMATS[fmt.name] = fmt
+    return fmt
+
+
+def get_format(name: str) -> Format:
+    _load()
+    f = FORMATS.get(name)
+    if f is None:
+        raise SceneError(f"unknown format '{name}' (known: {', '.join(sorted(FORMATS))})")
+    return f
+
+
+def detect_format(path: str) -> Format:
+    """The format of `path`: by extension, then confirmed or decided by content."""
+    _load()
+    lower = path.lower()
+    candidates = [f for f in FORMATS.values() if any(lower.endswith(e) for e in f.extensions) and f.read]
+    if len(candidates) == 1:
+        return candidates[0]
+    try:
+        with open(path, "rb") as fh:
+            head = fh.read(1 << 16).decode("utf-8", errors="replace")
+    except OSError as e:
+        raise SceneError(f"cannot read '{path}': {e.strerror}") from None
+    pool = candidates or [f for f in FORMATS.values() if f.read]
+    for f in pool:
+        if f.sniff and f.sniff(head):
+            return f
+    if candidates:
+        return candidates[0]
+    raise SceneError(f"cannot tell the format of '{path}'; name it with -f "
+                     f"(readable: {', '.join(sorted(n for n, f in FORMATS.items() if f.read))})")
+
+
+_loaded = False
+
+
+def _load() -> None:
+    global _loaded
+    if not _loaded:
+        _loaded = True
+        from . import pbrt  # noqa: F401  (registers pbrt-v3 and pbrt-v4)
+
+
+def readable() -> list[str]:
+    _load()
+    return sorted(n for n, f in FORMATS.items() if f.read)
+
+
+def writable() -> list[str]:
+    _load()
+    return sorted(n for n, f in FORMATS.items() if f.write)

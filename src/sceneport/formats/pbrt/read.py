@@ -1,0 +1,1220 @@
+"""pbrt-v3 and pbrt-v4 reader: directives lowered to the canonical Scene.
+
+Each version's own defaults and semantics are applied here (pbrt-v3 from
+src/materials/*.cpp, src/core/api.cpp; pbrt-v4 from src/pbrt/materials.cpp,
+lights.cpp, scene.cpp): roughness remaps, material and light defaults, mix
+order, light scale/power, film exposure. Every parameter is either looked up
+or reported as unused with its location.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+from ...diagnostics import Diagnostics, SceneError, SourceLoc
+from ...scene import camera as cam
+from ...scene import lights as L
+from ...scene import materials as M
+from ...scene import media as MD
+from ...scene import shapes as S
+from ...scene import textures as T
+from ...scene.scene import Scene
+from ...scene.spectra import (RGB, Blackbody, NamedSpectrum, SampledSpectrum, blackbody_peak_over_luminance,
+                               sampled_luminance)
+from . import transforms as X
+from .parser import V3_ONLY_TYPES, V4_ONLY_DIRECTIVES, V4_ONLY_TYPES, Directive, Param, ParamSet, Parser
+from .spectra_data import NAMED_SPECTRA
+
+V4_MATERIALS = {"diffuse", "coateddiffuse", "coatedconductor", "conductor", "dielectric",
+                "thindielectric", "diffusetransmission", "interface", "measured"}
+V3_MATERIALS = {"matte", "plastic", "metal", "glass", "mirror", "uber", "substrate", "translucent",
+                "disney", "fourier", "kdsubsurface"}
+V4_NAMES = {"Film": {"rgb", "gbuffer", "spectral"}, "Sampler": {"zsobol", "paddedsobol", "pmj02bn", "independent"},
+            "Integrator": {"simplepath", "lightpath", "randomwalk", "simplevolpath", "ambientocclusion"},
+            "Shape": {"bilinearmesh"}}
+V3_NAMES = {"Film": {"image"}, "Sampler": {"lowdiscrepancy", "02sequence", "random", "maxmindist"},
+            "Integrator": {"directlighting", "whitted"},
+            "Shape": {"cone", "paraboloid", "hyperboloid", "heightfield", "nurbs"},
+            "AreaLightSource": {"area"}}
+
+
+def detect_version(directives: list[Directive]) -> str:
+    """'pbrt-v4' or 'pbrt-v3' from what only one version has."""
+    v3 = v4 = 0
+    has_world_end = False
+    for d in directives:
+        if d.name in V4_ONLY_DIRECTIVES:
+            v4 += 3
+        elif d.name == "WorldEnd":
+            has_world_end = True
+        elif d.name == "Texture" and len(d.args) > 1:
+            v4 += d.args[1] == "spectrum"
+            v3 += d.args[1] == "color"
+        if d.args and isinstance(d.args[0], str):
+            v4 += d.args[0] in V4_NAMES.get(d.name, ())
+            v3 += d.args[0] in V3_NAMES.get(d.name, ())
+        mtype = d.args[0] if d.name == "Material" and d.args else None
+        for p in d.params:
+            if p.type in V4_ONLY_TYPES:
+                v4 += 1
+            elif p.type in V3_ONLY_TYPES:
+                v3 += 1
+            if d.name == "MakeNamedMaterial" and p.name == "type" and p.type == "string":
+                mtype = p.values[0]
+        if mtype is not None:
+            v4 += mtype in V4_MATERIALS
+            v3 += mtype in V3_MATERIALS
+    if v4 > v3:
+        return "pbrt-v4"
+    if v3 > v4:
+        return "pbrt-v3"
+    return "pbrt-v3" if has_world_end else "pbrt-v4"
+
+
+# --- roughness ---------------------------------------------------------------
+
+def v3_roughness_to_alpha(r: float) -> float:
+    """pbrt-v3 TrowbridgeReitzDistribution::RoughnessToAlpha (core/microfacet.h)."""
+    x = math.log(max(r, 1e-3))
+    return 1.62142 + 0.819955 * x + 0.1734 * x * x + 0.0171201 * x ** 3 + 0.000640711 * x ** 4
+
+
+def v4_roughness_to_alpha(r: float) -> float:
+    """pbrt-v4 TrowbridgeReitzDistribution::RoughnessToAlpha (util/scattering.h)."""
+    return math.sqrt(max(r, 0.0))
+
+
+def v3_alpha_to_roughness(alpha: float) -> float:
+    """The inverse of the v3 polynomial (monotonic on [1e-3, 1]), by bisection."""
+    lo, hi = 1e-3, 1.0
+    if alpha <= v3_roughness_to_alpha(lo):
+        return lo
+    for _ in range(80):
+        mid = 0.5 * (lo + hi)
+        if v3_roughness_to_alpha(mid) < alpha:
+            lo = mid
+        else:
+            hi = mid
+    return 0.5 * (lo + hi)
+
+
+@dataclass
+class _GState:
+    ctm: list  # [start, end] transforms
+    active: tuple = (True, True)
+    reverse: bool = False
+    material: str | None = None
+    area_light: tuple | None = None  # (type, ParamSet, Directive)
+    inside: str | None = None
+    outside: str | None = None
+    attributes: dict = field(default_factory=dict)  # v4 Attribute: target -> ParamSet
+    color_space: str = "srgb"
+
+    def copy(self) -> "_GState":
+        return replace(self, ctm=[m.copy() for m in self.ctm], attributes=dict(self.attributes))
+
+
+class _Reader:
+    def __init__(self, path: str, version: str, diags: Diagnostics):
+        self.path = path
+        self.v4 = version == "pbrt-v4"
+        self.version = version
+        self.diags = diags
+        self.scene = Scene(base_dir=os.path.dirname(os.path.abspath(path)), source_format=version)
+        self.gs = _GState(ctm=[np.eye(4), np.eye(4)])
+        self.stack: list[tuple[str, _GState, Directive]] = []
+        self.named_cs: dict[str, list] = {}
+        self.tex_keys: dict[tuple[str, str], str] = {}
+        self.anon_materials = 0
+        self.current_group: S.ObjectGroup | None = None
+        self.in_world = False
+        self.camera_directive = None
+        self.pending = {}  # render-option directives, lowered at WorldBegin
+        self.spd_cache: dict[str, SampledSpectrum] = {}
+
+    # ----------------------------------------------------------------- helpers
+
+    def warn(self, code: str, message: str, loc: SourceLoc | None, severity: str = "warning"):
+        self.diags.add(code, message, loc, severity, (self.version,))
+
+    def _apply(self, m: np.ndarray):
+        for i in (0, 1):
+            if self.gs.active[i]:
+                self.gs.ctm[i] = self.gs.ctm[i] @ m
+
+    def _set(self, m: np.ndarray):
+        for i in (0, 1):
+            if self.gs.active[i]:
+                self.gs.ctm[i] = m.copy()
+
+    def _transforms(self):
+        m0, m1 = self.gs.ctm
+        return m0.copy(), (None if np.array_equal(m0, m1) else m1.copy())
+
+    def _resolve(self, filename: str) -> str:
+        return filename if os.path.isabs(filename) else os.path.join(self.scene.base_dir, filename)
+
+    # --------------------------------------------------------------- spectra
+
+    def spectrum(self, p: Param, light: bool = False):
+        """A spectrum-valued parameter as a canonical value and a scale factor
+        (v3 ``blackbody [T s]`` carries its own scale)."""
+        v, s = self._spectrum(p, light)
+        if light and not self.v4:
+            # Canonical light spectra are luminance-normalised (lights.py);
+            # pbrt-v3 uses them as given, so the luminance moves into the scale.
+            if isinstance(v, Blackbody):
+                return Blackbody(v.kelvin, "luminance"), s * blackbody_peak_over_luminance(v.kelvin)
+            if isinstance(v, SampledSpectrum):
+                return v, s * sampled_luminance(v)
+        return v, s
+
+    def _spectrum(self, p: Param, light: bool = False):
+        v = p.values
+        if p.type in ("rgb", "color"):
+            if len(v) != 3:
+                raise SceneError(f"parameter {p.decl}: expected 3 values, got {len(v)}", p.loc)
+            return RGB(float(v[0]), float(v[1]), float(v[2])), 1.0
+        if p.type == "xyz":
+            x, y, z = (float(a) for a in v[:3])
+            return RGB(3.2404542 * x - 1.5371385 * y - 0.4985314 * z,
+                       -0.9692660 * x + 1.8760108 * y + 0.0415560 * z,
+                       0.0556434 * x - 0.2040259 * y + 1.0572252 * z), 1.0
+        if p.type == "float":
+            if len(v) != 1:
+                raise SceneError(f"parameter {p.decl}: expected one value, got {len(v)}", p.loc)
+            return float(v[0]), 1.0
+        if p.type == "blackbody":
+            if self.v4:
+                if len(v) != 1:
+                    raise SceneError(f"parameter {p.decl}: pbrt-v4 blackbody takes one temperature, got {len(v)} values", p.loc)
+                return Blackbody(float(v[0]), "luminance" if light else "peak"), 1.0
+            if len(v) == 1:
+                return Blackbody(float(v[0]), "peak"), 1.0
+            if len(v) != 2:
+                raise SceneError(f"parameter {p.decl}: pbrt-v3 blackbody takes [temperature scale], got {len(v)} values", p.loc)
+            return Blackbody(float(v[0]), "peak"), float(v[1])
+        if p.type == "spectrum":
+            if len(v) and isinstance(v[0], str):
+                if len(v) != 1:
+                    raise SceneError(f"parameter {p.decl}: expected one file or spectrum name", p.loc)
+                name = v[0]
+                if name in NAMED_SPECTRA and not os.path.exists(self._resolve(name)):
+                    if not self.v4:
+                        self.warn("approximated", f"named spectrum '{name}' is a pbrt-v4 name; read as such", p.loc)
+                    return NamedSpectrum(name), 1.0
+                return self._spd(name, p), 1.0
+            a = np.asarray(v, dtype=np.float64)
+            if a.size % 2 or a.size == 0:
+                raise SceneError(f"parameter {p.decl}: expected (wavelength, value) pairs, got {a.size} values", p.loc)
+            return SampledSpectrum(tuple(a[0::2].tolist()), tuple(a[1::2].tolist())), 1.0
+        raise SceneError(f"parameter {p.decl}: expected a spectrum (rgb, spectrum, blackbody)", p.loc)
+
+    def _spd(self, name: str, p: Param) -> SampledSpectrum:
+        full = self._resolve(name)
+        if full in self.spd_cache:
+            return self.spd_cache[full]
+        try:
+            with open(full, encoding="utf-8") as f:
+                nums = [float(t) for line in f for t in line.split("#", 1)[0].split()]
+        except OSError:
+            raise SceneError(f"parameter {p.decl}: spectrum file not found: '{name}'", p.loc) from None
+        except ValueError:
+            raise SceneError(f"parameter {p.decl}: '{name}' is not a spectrum file of numbers", p.loc) from None
+        if len(nums) % 2 or not nums:
+            raise SceneError(f"parameter {p.decl}: '{name}' needs (wavelength, value) pairs", p.loc)
+        s = SampledSpectrum(tuple(nums[0::2]), tuple(nums[1::2]), source_file=name)
+        self.spd_cache[full] = s
+        self.scene.source_files.append(full)
+        return s
+
+    def tex_key(self, name: str, kind: str, p: Param | None) -> str:
+        key = self.tex_keys.get((kind, name))
+        if key is None:
+            loc = p.loc if p is not None else None
+            raise SceneError(f"undefined {kind} texture '{name}'", loc)
+        return key
+
+    def value(self, ps: ParamSet, name: str, default, kind: str = "spectrum"):
+        """A material/texture parameter: a value, or a TextureRef."""
+        types = ("float", "texture") if kind == "float" else \
+            ("rgb", "color", "spectrum", "blackbody", "xyz", "texture", "float")
+        p = ps.find(name, types)
+        if p is None:
+            return default
+        if p.type == "texture":
+            if len(p.values) != 1:
+                raise SceneError(f"parameter {p.decl}: expected one texture name", p.loc)
+            return T.TextureRef(self.tex_key(p.values[0], kind, p))
+        if kind == "float":
+            if len(p.values) != 1:
+                raise SceneError(f"parameter {p.decl}: expected one value, got {len(p.values)}", p.loc)
+            return float(p.values[0])
+        v, s = self.spectrum(p)
+        if s != 1.0:
+            v = v.scaled(s) if isinstance(v, RGB) else v
+        return v
+
+    def roughness(self, ps: ParamSet, default_r: float, remap_default=True) -> M.Roughness:
+        r = self.value(ps, "roughness", None, "float")
+        u = self.value(ps, "uroughness", None, "float")
+        v = self.value(ps, "vroughness", None, "float")
+        u = r if u is None else u
+        v = r if v is None else v
+        u = default_r if u is None else u
+        v = default_r if v is None else v
+        remap = ps.bool("remaproughness", remap_default)
+        if not remap:
+            return M.Roughness(u, v)
+        f = v4_roughness_to_alpha if self.v4 else v3_roughness_to_alpha
+        if isinstance(u, T.TextureRef) or isinstance(v, T.TextureRef):
+            return M.Roughness(u, v, remap=self.version)
+        # v3 treats exactly 0 as specular before remapping (glass, uber).
+        return M.Roughness(0.0 if u == 0 else f(u), 0.0 if v == 0 else f(v))
+
+    # -------------------------------------------------------------- materials
+
+    def material(self, mtype: str, ps: ParamSet, name: str, d: Directive) -> M.Material:
+        v = self.value
+        bump = v(ps, "displacement" if self.v4 else "bumpmap", None, "float")
+        if self.v4 and not ps.has("displacement") and ps.has("bumpmap"):
+            bump = v(ps, "bumpmap", None, "float")
+        normal_map = ps.string("normalmap") if self.v4 else None
+        if normal_map:
+            self.scene.source_files.append(self._resolve(normal_map))
+        base = dict(name=name, bump=bump, normal_map=normal_map)
+        if mtype in ("diffuse", "matte"):
+            return M.Diffuse(**base, reflectance=v(ps, "reflectance" if self.v4 else "Kd", 0.5),
+                             sigma=v(ps, "sigma", 0.0, "float") if not self.v4 else 0.0)
+        if mtype == "coateddiffuse":
+            return M.CoatedDiffuse(**base, diffuse=v(ps, "reflectance", 0.5), specular=1.0,
+                                   eta=self._eta(ps, 1.5), roughness=self.roughness(ps, 0.0),
+                                   thickness=v(ps, "thickness", 0.01, "float"), albedo=v(ps, "albedo", 0.0),
+                                   g=v(ps, "g", 0.0, "float"), model="layered",
+                                   max_depth=ps.int("maxdepth", 10), n_samples=ps.int("nsamples", 1))
+        if mtype == "plastic":
+            return M.CoatedDiffuse(**base, diffuse=v(ps, "Kd", 0.25), specular=v(ps, "Ks", 0.25), eta=1.5,
+                                   roughness=self.roughness(ps, 0.1), thickness=0.0, model="pbrt-v3-plastic")
+        if mtype == "substrate":
+            return M.CoatedDiffuse(**base, diffuse=v(ps, "Kd", 0.5), specular=v(ps, "Ks", 0.5), eta=1.5,
+                                   roughness=self.roughness(ps, 0.1), thickness=0.0, model="ashikhmin-shirley")
+        if mtype == "uber":
+            kr, kt, opacity = v(ps, "Kr", 0.0), v(ps, "Kt", 0.0), v(ps, "opacity", 1.0)
+            if kr == 0.0 and kt == 0.0 and opacity == 1.0 or (kr == RGB(0, 0, 0) and kt in (0.0, RGB(0, 0, 0))):
+                return M.CoatedDiffuse(**base, diffuse=v(ps, "Kd", 0.25), specular=v(ps, "Ks", 0.25),
+                                       eta=self._eta(ps, 1.5), roughness=self.roughness(ps, 0.1),
+                                       thickness=0.0, model="pbrt-v3-plastic")
+            return self._unknown(mtype, ps, base, d, extra={"Kr": kr, "Kt": kt, "opacity": opacity})
+        if mtype in ("conductor", "metal"):
+            refl = v(ps, "reflectance", None) if self.v4 else None
+            eta = k = None
+            if refl is None:
+                prefix = "metal-Cu"
+                eta = v(ps, "eta", NamedSpectrum(f"{prefix}-eta"))
+                k = v(ps, "k", NamedSpectrum(f"{prefix}-k"))
+            return M.Conductor(**base, eta=eta, k=k, reflectance=refl,
+                               roughness=self.roughness(ps, 0.0 if self.v4 else 0.01))
+        if mtype == "mirror":
+            return M.Conductor(**base, reflectance=v(ps, "Kr", 0.9), roughness=M.Roughness())
+        if mtype == "dielectric" or mtype == "thindielectric":
+            return M.Dielectric(**base, eta=self._eta(ps, 1.5),
+                                roughness=self.roughness(ps, 0.0) if mtype == "dielectric" else M.Roughness(),
+                                thin=mtype == "thindielectric")
+        if mtype == "glass":
+            return M.Dielectric(**base, eta=self._eta(ps, 1.5), roughness=self.roughness(ps, 0.0),
+                                reflectance=v(ps, "Kr", 1.0), transmittance=v(ps, "Kt", 1.0))
+        if mtype == "diffusetransmission":
+            return M.DiffuseTransmission(**base, reflectance=v(ps, "reflectance", 0.25),
+                                         transmittance=v(ps, "transmittance", 0.25), scale=v(ps, "scale", 1.0, "float"))
+        if mtype == "translucent":
+            ks = v(ps, "Ks", 0.25)
+            if ks not in (0.0, RGB(0, 0, 0)):
+                return self._unknown(mtype, ps, base, d)
+            kd, refl, trans = v(ps, "Kd", 0.25), v(ps, "reflect", 0.5), v(ps, "transmit", 0.5)
+            self.roughness(ps, 0.1)  # no specular lobe: roughness has no effect
+            return M.DiffuseTransmission(**base, reflectance=_mul(kd, refl), transmittance=_mul(kd, trans))
+        if mtype == "coatedconductor":
+            refl = v(ps, "reflectance", None)
+            ceta = ck = None
+            if refl is None:
+                ceta = v(ps, "conductor.eta", NamedSpectrum("metal-Cu-eta"))
+                ck = v(ps, "conductor.k", NamedSpectrum("metal-Cu-k"))
+            return M.CoatedConductor(**base, conductor_eta=ceta, conductor_k=ck, reflectance=refl,
+                                     conductor_roughness=self._prefixed_roughness(ps, "conductor."),
+                                     interface_eta=self._eta(ps, 1.5, "interface.eta"),
+                                     interface_roughness=self._prefixed_roughness(ps, "interface."),
+                                     thickness=v(ps, "thickness", 0.01, "float"), albedo=v(ps, "albedo", 0.0),
+                                     g=v(ps, "g", 0.0, "float"), max_depth=ps.int("maxdepth", 10),
+                                     n_samples=ps.int("nsamples", 1))
+        if mtype in ("interface", "", "none"):
+            return M.Interface(**base)
+        if mtype == "mix":
+            amount = v(ps, "amount", 0.5, "float")
+            if self.v4:
+                names = ps.strings("materials")
+                if names is None or len(names) != 2:
+                    raise SceneError("mix: \"string materials\" must name two materials", d.loc)
+                return M.Mix(**base, materials=(names[0], names[1]), amount=amount, stochastic=True)
+            m1 = ps.string("namedmaterial1")
+            m2 = ps.string("namedmaterial2")
+            if m1 is None or m2 is None:
+                raise SceneError("mix: needs \"string namedmaterial1\" and \"string namedmaterial2\"", d.loc)
+            # v3 weights namedmaterial1 by amount; canonical amount weights materials[1].
+            return M.Mix(**base, materials=(m2, m1), amount=amount)
+        if mtype == "disney":
+            return M.Principled(**base, base_color=v(ps, "color", 0.5), metallic=v(ps, "metallic", 0.0, "float"),
+                                roughness=v(ps, "roughness", 0.5, "float"), specular=v(ps, "speculartint", 0.0, "float")
+                                if False else 0.5, specular_tint=v(ps, "speculartint", 0.0, "float"),
+                                anisotropic=v(ps, "anisotropic", 0.0, "float"), sheen=v(ps, "sheen", 0.0, "float"),
+                                sheen_tint=v(ps, "sheentint", 0.5, "float"), clearcoat=v(ps, "clearcoat", 0.0, "float"),
+                                clearcoat_gloss=v(ps, "clearcoatgloss", 1.0, "float"), eta=v(ps, "eta", 1.5, "float"),
+                                spec_trans=v(ps, "spectrans", 0.0, "float"), diff_trans=v(ps, "difftrans", 1.0, "float"),
+                                flatness=v(ps, "flatness", 0.0, "float"), thin=ps.bool("thin", False),
+                                scatter_distance=v(ps, "scatterdistance", 0.0))
+        if mtype == "measured":
+            fn = ps.string("filename", "")
+            return M.Measured(**base, filename=fn)
+        if mtype in ("subsurface", "kdsubsurface"):
+            mfp = v(ps, "mfp", None)
+            refl = v(ps, "reflectance" if self.v4 else "Kd", None)
+            return M.Subsurface(**base, eta=self._eta(ps, 1.33), sigma_a=v(ps, "sigma_a", None),
+                                sigma_s=v(ps, "sigma_s", None), reflectance=refl, mfp=mfp,
+                                preset=ps.string("name"), scale=v(ps, "scale", 1.0, "float"),
+                                g=v(ps, "g", 0.0, "float"), roughness=self.roughness(ps, 0.0))
+        return self._unknown(mtype, ps, base, d)
+
+    def _eta(self, ps: ParamSet, default, name="eta"):
+        p = ps.find(name, ("float", "spectrum", "texture"))
+        if p is None and name == "eta" and not self.v4:
+            p = ps.find("index", ("float",))  # pbrt-v3's older name
+        if p is None:
+            return default
+        if p.type == "texture":
+            return T.TextureRef(self.tex_key(p.values[0], "float", p))
+        if p.type == "float":
+            return float(p.values[0])
+        return self.spectrum(p)[0]
+
+    def _prefixed_roughness(self, ps: ParamSet, prefix: str) -> M.Roughness:
+        sub = ParamSet([replace(p, name=p.name[len(prefix):]) for p in ps if p.name.startswith(prefix)
+                        and p.name[len(prefix):] in ("roughness", "uroughness", "vroughness")])
+        r = self.roughness(ParamSet(sub.params + [p for p in ps if p.name == "remaproughness"]), 0.0)
+        for p in ps:
+            if p.name.startswith(prefix) and p.name[len(prefix):] in ("roughness", "uroughness", "vroughness"):
+                p.looked_up = True
+        return r
+
+    def _unknown(self, mtype, ps: ParamSet, base, d, extra=None) -> M.Unknown:
+        self.warn("unknown-type", f"material '{mtype}' has no canonical family; kept as unknown "
+                  "(other formats will approximate or drop it)", d.loc, "note")
+        params = {}
+        for p in ps:
+            p.looked_up = True
+            if p.name == "type" and p.type == "string":
+                continue  # MakeNamedMaterial's type, not a parameter of the material
+            params[f"{p.type} {p.name}"] = _plain(p.values)
+        return M.Unknown(**base, type=mtype, source_format=self.version, params=params)
+
+    # --------------------------------------------------------------- textures
+
+    def texture(self, d: Directive):
+        name, kind, cls = d.args
+        ps = d.params
+        if kind == "color":
+            kind = "spectrum"
+        if kind not in ("float", "spectrum"):
+            raise SceneError(f"Texture \"{name}\": type must be \"float\" or \"spectrum\", got \"{d.args[1]}\"", d.loc)
+        key = name if not any(k[1] == name for k in self.tex_keys) and name not in self.scene.textures \
+            else (name if (kind, name) in self.tex_keys else f"{name}@{kind}")
+        v = lambda n, dflt, k=kind: self.value(ps, n, dflt, k)  # noqa: E731
+        mapping = self._mapping(ps)
+        if cls == "imagemap":
+            fn = ps.string("filename")
+            if fn is None:
+                raise SceneError(f"Texture \"{name}\": imagemap needs \"string filename\"", d.loc)
+            full = self._resolve(fn)
+            if not os.path.exists(full):
+                self.warn("missing-file", f"image texture file not found: '{fn}'", d.loc)
+            else:
+                self.scene.source_files.append(full)
+            ext = os.path.splitext(fn)[1].lower()
+            if self.v4:
+                enc = ps.string("encoding", "sRGB" if ext in (".png", ".jpg", ".jpeg", ".tga", ".bmp") else "linear")
+                encoding = {"sRGB": "srgb", "linear": "linear"}.get(enc, enc)
+                filt = ps.string("filter", "bilinear")
+            else:
+                gamma = ps.bool("gamma", ext in (".png", ".tga"))
+                encoding = "srgb" if gamma else "linear"
+                filt = "trilinear" if ps.bool("trilinear", False) else "ewa"
+            tex = T.ImageTexture(key, kind, filename=fn, encoding=encoding, mapping=mapping, filter=filt,
+                                 wrap=ps.string("wrap", "repeat"), scale=ps.float("scale", 1.0),
+                                 invert=ps.bool("invert", False), max_anisotropy=ps.float("maxanisotropy", 8.0))
+        elif cls == "checkerboard":
+            tex = T.CheckerboardTexture(key, kind, tex1=v("tex1", 1.0), tex2=v("tex2", 0.0), mapping=mapping,
+                                        dimension=ps.int("dimension", 2))
+            if not self.v4:
+                ps.string("aamode")
+        elif cls == "scale":
+            if self.v4:
+                tex = T.ScaleTexture(key, kind, tex=v("tex", 1.0), scale=v("scale", 1.0, "float"))
+            else:
+                tex = T.ScaleTexture(key, kind, tex=v("tex1", 1.0), scale=v("tex2", 1.0))
+        elif cls == "mix":
+            tex = T.MixTexture(key, kind, tex1=v("tex1", 0.0), tex2=v("tex2", 1.0), amount=v("amount", 0.5, "float"))
+        elif cls == "constant":
+            tex = T.ConstantTexture(key, kind, value=v("value", 1.0))
+        else:
+            params = {}
+            for p in ps:
+                if p.looked_up:
+                    continue
+                p.looked_up = True
+                params[f"{p.type} {p.name}"] = _plain(p.values)
+            tex = T.ProceduralTexture(key, kind, type=cls, source_format=self.version, params=params, mapping=mapping)
+        self.tex_keys[(kind, name)] = key
+        self.scene.textures[key] = tex
+
+    def _mapping(self, ps: ParamSet) -> T.UVMapping:
+        kind = ps.string("mapping", "uv")
+        m = T.UVMapping(kind=kind, su=ps.float("uscale", 1.0), sv=ps.float("vscale", 1.0),
+                        du=ps.float("udelta", 0.0), dv=ps.float("vdelta", 0.0))
+        if kind == "planar":
+            v1 = ps.vectors("v1", ("vector3", "vector"), 3)
+            v2 = ps.vectors("v2", ("vector3", "vector"), 3)
+            if v1 is not None:
+                m.v1 = tuple(v1[0])
+            if v2 is not None:
+                m.v2 = tuple(v2[0])
+        if kind != "uv":
+            m.transform = np.linalg.inv(self.gs.ctm[0])
+        return m
+
+    # ----------------------------------------------------------------- lights
+
+    def light(self, d: Directive):
+        ltype = d.args[0]
+        ps = self._with_attributes(d.params, "light")
+        m = self.gs.ctm[0].copy()
+        sc, sc_factor = self._light_scale(ps)
+
+        def spec(name, default=1.0):
+            p = ps.find(name, ("rgb", "color", "spectrum", "blackbody", "xyz"))
+            if p is None:
+                return default, 1.0
+            return self.spectrum(p, light=True)
+
+        common = dict(medium=self.gs.outside)
+        if ltype == "point":
+            i, s = spec("I")
+            frm = ps.point3("from", np.zeros(3))
+            light = L.PointLight(transform=m @ X.translate(*frm), intensity=_mulrgb(i, sc_factor),
+                                 scale=sc * s, power=self._power(ps), **common)
+        elif ltype == "spot":
+            i, s = spec("I")
+            frm = ps.point3("from", np.zeros(3))
+            to = ps.point3("to", np.array([0.0, 0.0, 1.0]))
+            light = L.SpotLight(transform=m @ X.translate(*frm) @ X.rotate_z_to(to - frm),
+                                intensity=_mulrgb(i, sc_factor), scale=sc * s, power=self._power(ps),
+                                cone_angle=ps.float("coneangle", 30.0), cone_delta=ps.float("conedelta", 5.0),
+                                falloff="smoothstep" if self.v4 else "quartic", **common)
+        elif ltype == "distant":
+            e, s = spec("L")
+            frm = ps.point3("from", np.zeros(3))
+            to = ps.point3("to", np.array([0.0, 0.0, 1.0]))
+            power = ps.float("illuminance") if self.v4 else None
+            light = L.DistantLight(transform=m @ X.rotate_z_to(to - frm), irradiance=_mulrgb(e, sc_factor),
+                                   scale=sc * s, power=power if power and power > 0 else None, **common)
+        elif ltype == "infinite":
+            fn = ps.string("filename" if self.v4 else "mapname")
+            if fn is None and self.v4 and ps.has("mapname"):
+                fn = ps.string("mapname")
+            e, s = spec("L")
+            if fn:
+                full = self._resolve(fn)
+                if not os.path.exists(full):
+                    self.warn("missing-file", f"environment map not found: '{fn}'", d.loc)
+                else:
+                    self.scene.source_files.append(full)
+            if not self.v4:
+                ps.int("samples")
+                ps.int("nsamples")
+            portal = ps.vectors("portal", ("point3",), 3) if self.v4 else None
+            illum = ps.float("illuminance") if self.v4 else None
+            light = L.EnvironmentLight(transform=m, radiance=_mulrgb(e, sc_factor), scale=sc * s,
+                                       filename=fn, mapping=("equal-area" if self.v4 else "equirect") if fn else "equirect",
+                                       portal=portal, illuminance=illum if illum and illum > 0 else None, **common)
+        elif ltype == "goniometric":
+            i, s = spec("I")
+            light = L.GoniometricLight(transform=m, intensity=_mulrgb(i, sc_factor), scale=sc * s,
+                                       filename=ps.string("filename" if self.v4 else "mapname", ""),
+                                       power=self._power(ps), **common)
+        elif ltype == "projection":
+            i, s = spec("I") if not self.v4 else (1.0, 1.0)
+            light = L.ProjectionLight(transform=m, intensity=_mulrgb(i, sc_factor), scale=sc * s,
+                                      filename=ps.string("filename" if self.v4 else "mapname", ""),
+                                      fov=ps.float("fov", 90.0 if self.v4 else 45.0), power=self._power(ps), **common)
+        else:
+            params = {}
+            for p in ps:
+                p.looked_up = True
+                params[f"{p.type} {p.name}"] = _plain(p.values)
+            self.warn("unknown-type", f"light '{ltype}' is unknown; kept as unknown", d.loc)
+            light = L.UnknownLight(transform=m, type=ltype, source_format=self.version, params=params, **common)
+        if not self.v4:
+            self._drop_nsamples(ps, d)
+        if self.current_group is not None:
+            self.warn("dropped", "a light inside ObjectBegin/ObjectEnd is ignored by pbrt", d.loc)
+            return
+        self.scene.lights.append(light)
+
+    def _light_scale(self, ps: ParamSet):
+        """Returns (float scale, rgb factor): v3 allows an RGB `scale`."""
+        p = ps.find("scale", ("float", "rgb", "color", "spectrum"))
+        if p is None:
+            return 1.0, None
+        if p.type == "float":
+            return float(p.values[0]), None
+        if self.v4:
+            raise SceneError(f"parameter {p.decl}: pbrt-v4 light scale must be a float", p.loc)
+        v, _ = self.spectrum(p)
+        if isinstance(v, RGB):
+            if v.r == v.g == v.b:
+                return v.r, None
+            return 1.0, v
+        if isinstance(v, float):
+            return v, None
+        self.warn("approximated", "a spectral light scale is kept as 1", p.loc)
+        return 1.0, None
+
+    def _power(self, ps: ParamSet):
+        if not self.v4:
+            return None
+        pw = ps.float("power")
+        return pw if pw is not None and pw > 0 else None
+
+    def _drop_nsamples(self, ps: ParamSet, d: Directive):
+        p = ps.find("nsamples", ("integer",))
+        if p is not None:
+            self.warn("dropped", "\"integer nsamples\" is a pbrt-v3 light-sampling hint that the model does not keep",
+                      p.loc, "note")
+
+    def area_light(self, d: Directive, ps: ParamSet) -> L.AreaEmission:
+        atype = d.args[0]
+        if atype not in ("diffuse", "area"):
+            raise SceneError(f"AreaLightSource: unknown type \"{atype}\" (pbrt has \"diffuse\")", d.loc)
+        if atype == "area":
+            self.warn("deprecated", "area light type \"area\" is the old name of \"diffuse\"", d.loc, "note")
+        sc, sc_factor = self._light_scale(ps)
+        p = ps.find("L", ("rgb", "color", "spectrum", "blackbody", "xyz"))
+        le, s = (1.0, 1.0) if p is None else self.spectrum(p, light=True)
+        fn = ps.string("filename") if self.v4 else None
+        if not self.v4:
+            self._drop_nsamples(ps, d)
+        return L.AreaEmission(radiance=_mulrgb(le, sc_factor), scale=sc * s, two_sided=ps.bool("twosided", False),
+                              power=self._power(ps), filename=fn)
+
+    # ----------------------------------------------------------------- shapes
+
+    def shape(self, d: Directive):
+        stype = d.args[0]
+        ps = self._with_attributes(d.params, "shape")
+        m0, m1 = self._transforms()
+        common = dict(transform=m0, transform_end=m1, material=self._current_material(d),
+                      reverse_orientation=self.gs.reverse)
+        if self.gs.inside is not None or self.gs.outside is not None:
+            common["media"] = S.MediumInterface(self.gs.inside, self.gs.outside)
+        if self.gs.area_light is not None:
+            ad = self.gs.area_light
+            if self.current_group is not None:
+                self.warn("dropped", "pbrt does not support area lights inside object instances; the emission is ignored",
+                          d.loc)
+            else:
+                common["emission"] = self.area_light(ad[2], ad[1])
+        alpha = self.value(ps, "alpha", None, "float")
+        if alpha is not None and alpha != 1.0:
+            common["alpha"] = alpha
+        if not self.v4:
+            self.value(ps, "shadowalpha", None, "float")
+        if stype == "trianglemesh":
+            shape = S.TriangleMesh(**common, mesh=self._inline_mesh(ps, d))
+        elif stype == "plymesh":
+            fn = ps.string("filename")
+            if fn is None:
+                raise SceneError("plymesh: needs \"string filename\"", d.loc)
+            full = self._resolve(fn)
+            if not os.path.exists(full):
+                raise SceneError(f"plymesh: mesh file not found: '{fn}'", d.loc)
+            self.scene.source_files.append(full)
+            from ...assets.ply import read_ply
+            shape = S.TriangleMesh(**common, mesh=S.MeshData(loader=lambda f=full: read_ply(f),
+                                                             source_file=fn, source_format="ply"))
+            if self.v4:
+                disp = self.value(ps, "displacement", None, "float")
+                if disp is not None:
+                    self.warn("dropped", "plymesh displacement is not kept by the model", d.loc)
+                    ps.float("edgelength")
+        elif stype == "sphere":
+            r = ps.float("radius", 1.0)
+            shape = S.Sphere(**common, radius=r, z_min=ps.float("zmin"), z_max=ps.float("zmax"),
+                             phi_max=ps.float("phimax", 360.0))
+        elif stype == "disk":
+            shape = S.Disk(**common, radius=ps.float("radius", 1.0), inner_radius=ps.float("innerradius", 0.0),
+                           height=ps.float("height", 0.0), phi_max=ps.float("phimax", 360.0))
+        elif stype == "cylinder":
+            shape = S.Cylinder(**common, radius=ps.float("radius", 1.0), z_min=ps.float("zmin", -1.0),
+                               z_max=ps.float("zmax", 1.0), phi_max=ps.float("phimax", 360.0))
+        elif stype == "loopsubdiv":
+            idx = ps.ints("indices")
+            pts = ps.vectors("P", ("point3", "point"), 3)
+            if idx is None or pts is None:
+                raise SceneError("loopsubdiv: needs \"integer indices\" and \"point P\"", d.loc)
+            shape = S.SubdivisionSurface(**common, mesh=S.MeshData(pts, _tri_indices(idx, len(pts), d)),
+                                         levels=_first(ps.int("levels"), None if self.v4 else ps.int("nlevels"), 3))
+        elif stype == "curve":
+            pts = ps.vectors("P", ("point3", "point"), 3)
+            w = ps.float("width", 1.0)
+            shape = S.Curves(**common, points=pts, basis=ps.string("basis", "bezier"), degree=ps.int("degree", 3),
+                             curve_type=ps.string("type", "flat"), width0=ps.float("width0", w),
+                             width1=ps.float("width1", w), normals=ps.vectors("N", ("normal3", "normal"), 3),
+                             split_depth=ps.int("splitdepth", 3))
+        else:
+            params = {}
+            for p in ps:
+                if not p.looked_up:
+                    p.looked_up = True
+                    params[f"{p.type} {p.name}"] = _plain(p.values)
+            self.warn("unknown-type", f"shape '{stype}' has no canonical type; kept as unknown", d.loc)
+            shape = S.UnknownShape(**common, type=stype, source_format=self.version, params=params)
+        if self.current_group is not None:
+            self.current_group.shapes.append(shape)
+        else:
+            self.scene.shapes.append(shape)
+
+    def _inline_mesh(self, ps: ParamSet, d: Directive) -> S.MeshData:
+        pts = ps.vectors("P", ("point3", "point"), 3)
+        if pts is None:
+            raise SceneError("trianglemesh: needs \"point3 P\"", d.loc)
+        idx = ps.ints("indices")
+        if idx is None:
+            if len(pts) != 3:
+                raise SceneError("trianglemesh: \"integer indices\" is required unless P has exactly 3 points", d.loc)
+            idx = np.arange(3)
+        indices = _tri_indices(idx, len(pts), d)
+        normals = ps.vectors("N", ("normal3", "normal"), 3)
+        uv = None
+        if True:
+            for name in ("uv", "st"):
+                p = ps.find(name, ("float", "point2"))
+                if p is not None:
+                    a = np.asarray(p.values, dtype=np.float64)
+                    if a.size % 2:
+                        raise SceneError(f"parameter {p.decl}: odd number of values", p.loc)
+                    uv = a.reshape(-1, 2)
+                    break
+        tangents = ps.vectors("S", ("vector3", "vector"), 3)
+        face_ids = ps.ints("faceIndices")
+        for arr, what in ((normals, "N"), (uv, "uv"), (tangents, "S")):
+            if arr is not None and len(arr) != len(pts):
+                raise SceneError(f"trianglemesh: {what} has {len(arr)} entries for {len(pts)} points", d.loc)
+        if face_ids is not None and len(face_ids) != len(indices):
+            raise SceneError(f"trianglemesh: faceIndices has {len(face_ids)} entries for {len(indices)} triangles", d.loc)
+        return S.MeshData(pts, indices, normals, uv, tangents, face_ids)
+
+    def _current_material(self, d: Directive) -> str | None:
+        return self.gs.material
+
+    def _with_attributes(self, ps: ParamSet, target: str) -> ParamSet:
+        extra = self.gs.attributes.get(target)
+        return ps.extend_defaults(extra) if extra else ps
+
+    # ------------------------------------------------------------ render opts
+
+    def camera(self, d: Directive):
+        ps = d.params
+        world_to_camera = self.gs.ctm[0]
+        try:
+            cam_to_world = np.linalg.inv(world_to_camera)
+        except np.linalg.LinAlgError:
+            raise SceneError("Camera: the current transform is singular", d.loc) from None
+        end = None
+        if not np.array_equal(self.gs.ctm[0], self.gs.ctm[1]):
+            end = np.linalg.inv(self.gs.ctm[1])
+        self.named_cs["camera"] = [cam_to_world.copy(), (end if end is not None else cam_to_world).copy()]
+        ctype = d.args[0]
+        c = cam.Camera(transform=cam_to_world, transform_end=end, medium=self.gs.outside)
+        c.shutter_open = ps.float("shutteropen", 0.0)
+        c.shutter_close = ps.float("shutterclose", 1.0)
+        sw = ps.floats("screenwindow")
+        if sw is not None:
+            if len(sw) != 4:
+                raise SceneError("Camera: \"float screenwindow\" needs 4 values", d.loc)
+            c.screen_window = tuple(float(x) for x in sw)
+        c.frame_aspect_ratio = ps.float("frameaspectratio")
+        if ctype in ("perspective", "orthographic", "realistic"):
+            c.projection = ctype
+            c.lens_radius = ps.float("lensradius", 0.0)
+            c.focus_distance = ps.float("focaldistance", 1e6)
+            if ctype == "perspective":
+                fov = ps.float("fov", 90.0)
+                half = ps.float("halffov")
+                if half is not None and not ps.has("fov"):
+                    fov = 2 * half
+                c.fov, c.fov_axis = fov, "smaller"
+            elif ctype == "realistic":
+                for p in ps:
+                    if not p.looked_up:
+                        p.looked_up = True
+                        c.params[f"pbrt:{p.type} {p.name}"] = _plain(p.values)
+        elif ctype in ("environment", "spherical"):
+            c.projection = "spherical"
+            mapping = ps.string("mapping", "equalarea") if self.v4 else "equirectangular"
+            c.params["mapping"] = "equirect" if mapping == "equirectangular" else "equal-area"
+        else:
+            raise SceneError(f"Camera: unknown type \"{ctype}\"", d.loc)
+        self.scene.options.camera = c
+        self.camera_directive = d
+
+    def film(self, d: Directive):
+        ps = d.params
+        ftype = d.args[0]
+        f = cam.Film(kind="rgb" if ftype in ("image", "rgb") else ftype)
+        if ftype not in ("image", "rgb", "gbuffer", "spectral"):
+            raise SceneError(f"Film: unknown type \"{ftype}\"", d.loc)
+        f.width = ps.int("xresolution", 1280 if self.v4 else 640)
+        f.height = ps.int("yresolution", 720 if self.v4 else 480)
+        cw = ps.floats("cropwindow")
+        if cw is not None:
+            if len(cw) != 4:
+                raise SceneError("Film: \"float cropwindow\" needs 4 values", d.loc)
+            f.crop = tuple(float(x) for x in cw)
+        f.filename = ps.string("filename")
+        f.diagonal_mm = ps.float("diagonal", 35.0)
+        if self.v4:
+            f.exposure = ps.float("iso", 100.0) / 100.0  # times the shutter interval, applied at WorldBegin
+            f.white_balance = ps.float("whitebalance", 0.0)
+            f.sensor = ps.string("sensor", "cie1931")
+            f.max_component_value = ps.float("maxcomponentvalue", math.inf)
+            for name in ("savefp16",):
+                val = ps.bool(name)
+                if val is not None:
+                    f.params[f"pbrt-v4:{name}"] = val
+            pb = ps.ints("pixelbounds")
+            if pb is not None:
+                f.params["pbrt-v4:pixelbounds"] = [int(x) for x in pb]
+            if ftype == "spectral":
+                for n in ("nbuckets", "lambdamin", "lambdamax"):
+                    p = ps.find(n)
+                    if p is not None:
+                        f.params[f"pbrt-v4:{p.type} {n}"] = _plain(p.values)
+            if ftype == "gbuffer":
+                cs = ps.string("coordinatesystem")
+                if cs:
+                    f.params["pbrt-v4:coordinatesystem"] = cs
+        else:
+            f.exposure = ps.float("scale", 1.0)
+            f.max_component_value = ps.float("maxsampleluminance", math.inf)
+        self.scene.options.film = f
+
+    def pixel_filter(self, d: Directive):
+        ps = d.params
+        kind = d.args[0]
+        kind_c = "lanczos" if kind == "sinc" else kind
+        defaults = {"box": 0.5, "gaussian": 1.5 if self.v4 else 2.0, "mitchell": 2.0, "sinc": 4.0, "triangle": 2.0}
+        if kind not in defaults:
+            raise SceneError(f"PixelFilter: unknown type \"{kind}\"", d.loc)
+        rx, ry = ("xradius", "yradius") if self.v4 else ("xwidth", "ywidth")
+        f = cam.PixelFilter(kind=kind_c, radius=(ps.float(rx, defaults[kind]), ps.float(ry, defaults[kind])))
+        if kind == "gaussian":
+            if self.v4:
+                f.sigma = ps.float("sigma", 0.5)
+            else:
+                f.sigma = 1.0 / math.sqrt(2.0 * ps.float("alpha", 2.0))
+        elif kind == "mitchell":
+            f.b, f.c = ps.float("B", 1 / 3), ps.float("C", 1 / 3)
+        elif kind == "sinc":
+            f.tau = ps.float("tau", 3.0)
+        self.scene.options.filter = f
+
+    def sampler(self, d: Directive):
+        ps = d.params
+        kind = d.args[0]
+        names = {"lowdiscrepancy": "paddedsobol", "02sequence": "paddedsobol", "random": "independent"}
+        known = {"halton", "sobol", "stratified", "zsobol", "paddedsobol", "pmj02bn", "independent", "maxmindist"}
+        k = names.get(kind, kind)
+        if k not in known:
+            raise SceneError(f"Sampler: unknown type \"{kind}\"", d.loc)
+        s = cam.Sampler(kind=k)
+        if k == "stratified":
+            xs, ys = ps.int("xsamples", 4 if self.v4 else 2), ps.int("ysamples", 4 if self.v4 else 2)
+            s.spp = xs * ys
+            s.params["stratified:xsamples"], s.params["stratified:ysamples"] = xs, ys
+            s.jitter = ps.bool("jitter", True)
+            if not self.v4:
+                dims = ps.int("dimensions")
+                if dims is not None:
+                    s.params["pbrt-v3:dimensions"] = dims
+        else:
+            s.spp = ps.int("pixelsamples", 16 if self.v4 or k != "independent" else 4)
+            if not self.v4 and kind in ("lowdiscrepancy", "02sequence", "sobol", "halton", "maxmindist"):
+                dims = ps.int("dimensions")
+                if dims is not None:
+                    s.params["pbrt-v3:dimensions"] = dims
+        if self.v4:
+            s.seed = ps.int("seed")
+            rnd = ps.string("randomization")
+            if rnd:
+                s.params["pbrt-v4:randomization"] = rnd
+        if k == "maxmindist":
+            s.params["pbrt-v3:maxmindist"] = True
+        self.scene.options.sampler = s
+
+    def integrator(self, d: Directive):
+        ps = d.params
+        kind = d.args[0]
+        i = cam.Integrator(kind=kind, max_depth=ps.int("maxdepth", 5))
+        if kind == "directlighting":
+            i.kind = "direct"
+            strat = ps.string("strategy")
+            if strat:
+                i.params["pbrt-v3:strategy"] = strat
+        for p in ps:
+            if not p.looked_up:
+                p.looked_up = True
+                i.params[f"pbrt:{p.type} {p.name}"] = _plain(p.values)
+        self.scene.options.integrator = i
+
+    def accelerator(self, d: Directive):
+        params = {}
+        for p in d.params:
+            p.looked_up = True
+            params[f"{p.type} {p.name}"] = _plain(p.values)
+        self.scene.options.params["pbrt:accelerator"] = (d.args[0], params)
+
+    def medium(self, d: Directive):
+        name = d.args[0]
+        ps = self._with_attributes(d.params, "medium")
+        mtype = ps.string("type")
+        if mtype is None:
+            raise SceneError(f"MakeNamedMedium \"{name}\": needs \"string type\"", d.loc)
+        v4 = self.v4
+
+        def sp(n, default):
+            p = ps.find(n, ("rgb", "color", "spectrum", "blackbody", "xyz", "float"))
+            return default if p is None else self.spectrum(p)[0]
+
+        preset = ps.string("preset")
+        common = dict(name=name, transform=self.gs.ctm[0].copy(),
+                      sigma_a=sp("sigma_a", 1.0 if v4 else RGB(.0011, .0024, .014)),
+                      sigma_s=sp("sigma_s", 1.0 if v4 else RGB(2.55, 3.21, 3.77)),
+                      scale=ps.float("scale", 1.0), g=ps.float("g", 0.0), preset=preset)
+        if v4:
+            common["emission"] = sp("Le", 0.0)
+            common["emission_scale"] = ps.float("Lescale", 1.0)
+        if mtype == "homogeneous":
+            med = MD.HomogeneousMedium(**common)
+        elif mtype in ("heterogeneous", "uniformgrid"):
+            nx, ny, nz = ps.int("nx", 1), ps.int("ny", 1), ps.int("nz", 1)
+            dens = ps.floats("density")
+            if dens is None or len(dens) != nx * ny * nz:
+                raise SceneError(f"MakeNamedMedium \"{name}\": density needs nx*ny*nz = {nx * ny * nz} values", d.loc)
+            med = MD.GridMedium(**common, density=dens.reshape(nz, ny, nx),
+                                p0=tuple(ps.point3("p0", np.zeros(3))), p1=tuple(ps.point3("p1", np.ones(3))))
+        else:
+            params = {}
+            for p in ps:
+                if not p.looked_up:
+                    p.looked_up = True
+                    params[f"{p.type} {p.name}"] = _plain(p.values)
+            self.warn("unknown-type", f"medium type '{mtype}' is kept as unknown", d.loc)
+            med = MD.UnknownMedium(**common, type=mtype, source_format=self.version, params=params)
+        self.scene.media[name] = med
+
+    # ----------------------------------------------------------- the driver
+
+    def run(self, directives: list[Directive]) -> Scene:
+        for d in directives:
+            handler = getattr(self, "_d_" + d.name, None)
+            handler(d)
+        if self.stack:
+            kind, _, d = self.stack[-1]
+            raise SceneError(f"{kind}Begin without a matching {kind}End", d.loc)
+        if self.current_group is not None:
+            raise SceneError("ObjectBegin without ObjectEnd", None)
+        if not self.in_world:
+            raise SceneError("no WorldBegin: the file has no scene description", SourceLoc(self.path))
+        self._finish()
+        return self.scene
+
+    def _finish(self):
+        opts = self.scene.options
+        if self.v4:
+            c = opts.camera
+            opts.film.exposure *= (c.shutter_close - c.shutter_open)
+
+    def _d_Include(self, d):
+        pass
+
+    def _d_Import(self, d):
+        pass
+
+    def _d_WorldBegin(self, d):
+        if self.in_world:
+            raise SceneError("WorldBegin inside the world block", d.loc)
+        self.in_world = True
+        self.named_cs["world"] = [np.eye(4), np.eye(4)]
+        self.gs.ctm = [np.eye(4), np.eye(4)]
+
+    def _d_WorldEnd(self, d):
+        if self.v4:
+            self.warn("deprecated", "WorldEnd is not part of pbrt-v4", d.loc, "note")
+
+    def _d_AttributeBegin(self, d):
+        self.stack.append(("Attribute", self.gs.copy(), d))
+
+    def _d_AttributeEnd(self, d):
+        if not self.stack or self.stack[-1][0] != "Attribute":
+            raise SceneError("AttributeEnd without a matching AttributeBegin", d.loc)
+        self.gs = self.stack.pop()[1]
+
+    def _d_TransformBegin(self, d):
+        if self.v4:
+            self.warn("deprecated", "TransformBegin is deprecated in pbrt-v4; read as in pbrt-v3", d.loc, "note")
+        self.stack.append(("Transform", self.gs.copy(), d))
+
+    def _d_TransformEnd(self, d):
+        if not self.stack or self.stack[-1][0] != "Transform":
+            raise SceneError("TransformEnd without a matching TransformBegin", d.loc)
+        saved = self.stack.pop()[1]
+        self.gs.ctm = saved.ctm
+
+    def _d_Identity(self, d):
+        self._set(np.eye(4))
+
+    def _d_Translate(self, d):
+        self._apply(X.translate(*d.args))
+
+    def _d_Scale(self, d):
+        self._apply(X.scale(*d.args))
+
+    def _d_Rotate(self, d):
+        self._apply(X.rotate(*d.args))
+
+    def _d_LookAt(self, d):
+        try:
+            self._apply(X.look_at(d.args[0:3], d.args[3:6], d.args[6:9]))
+        except ValueError as e:
+            raise SceneError(str(e), d.loc) from None
+
+    def _d_Transform(self, d):
+        self._set(X.from_pbrt_matrix(d.args[0]))
+
+    def _d_ConcatTransform(self, d):
+        self._apply(X.from_pbrt_matrix(d.args[0]))
+
+    def _d_CoordinateSystem(self, d):
+        self.named_cs[d.args[0]] = [m.copy() for m in self.gs.ctm]
+
+    def _d_CoordSysTransform(self, d):
+        cs = self.named_cs.get(d.args[0])
+        if cs is None:
+            self.warn("undefined-reference", f"coordinate system \"{d.args[0]}\" is not defined; ignored", d.loc)
+            return
+        for i in (0, 1):
+            if self.gs.active[i]:
+                self.gs.ctm[i] = cs[i].copy()
+
+    def _d_ActiveTransform(self, d):
+        a = d.args[0]
+        modes = {"StartTime": (True, False), "EndTime": (False, True), "All": (True, True)}
+        if a not in modes:
+            raise SceneError(f"ActiveTransform: expected StartTime, EndTime or All, found '{a}'", d.loc)
+        self.gs.active = modes[a]
+
+    def _d_TransformTimes(self, d):
+        self.scene.options.transform_times = (float(d.args[0]), float(d.args[1]))
+
+    def _d_ReverseOrientation(self, d):
+        self.gs.reverse = not self.gs.reverse
+
+    def _d_ColorSpace(self, d):
+        self.gs.color_space = d.args[0]
+        if d.args[0].lower() != "srgb":
+            self.warn("approximated", f"color space \"{d.args[0]}\": RGB values are read as sRGB", d.loc)
+        self.scene.options.params["pbrt-v4:colorspace"] = d.args[0]
+
+    def _d_Option(self, d):
+        for p in d.params:
+            p.looked_up = True
+            self.scene.options.params[f"pbrt-v4:option:{p.type} {p.name}"] = _plain(p.values)
+
+    def _d_Attribute(self, d):
+        target = d.args[0]
+        if target not in ("shape", "light", "material", "medium", "texture"):
+            raise SceneError(f"Attribute: unknown target \"{target}\"", d.loc)
+        prev = self.gs.attributes.get(target)
+        self.gs.attributes[target] = ParamSet(list(d.params.params) + (prev.params if prev else []))
+
+    def _d_Camera(self, d):
+        self._render_option(d)
+        self.camera(d)
+
+    def _render_option(self, d):
+        if self.in_world:
+            raise SceneError(f"{d.name} is not allowed inside the world block", d.loc)
+
+    def _d_Film(self, d):
+        self._render_option(d)
+        self.film(d)
+
+    def _d_PixelFilter(self, d):
+        self._render_option(d)
+        self.pixel_filter(d)
+
+    def _d_Sampler(self, d):
+        self._render_option(d)
+        self.sampler(d)
+
+    def _d_Integrator(self, d):
+        self._render_option(d)
+        self.integrator(d)
+
+    def _d_Accelerator(self, d):
+        self._render_option(d)
+        self.accelerator(d)
+
+    def _d_MakeNamedMedium(self, d):
+        self.medium(d)
+
+    def _d_MediumInterface(self, d):
+        inside = d.args[0]
+        outside = d.args[1] if len(d.args) > 1 else inside
+        for n in (inside, outside):
+            if n and n not in self.scene.media:
+                self.warn("undefined-reference", f"medium \"{n}\" is not defined (yet)", d.loc)
+        self.gs.inside = inside or None
+        self.gs.outside = outside or None
+
+    def _d_Texture(self, d):
+        self.texture(d)
+
+    def _d_Material(self, d):
+        ps = self._with_attributes(d.params, "material")
+        self.anon_materials += 1
+        name = f"material-{self.anon_materials}"
+        self.scene.materials[name] = self.material(d.args[0], ps, name, d)
+        self.gs.material = name
+
+    def _d_MakeNamedMaterial(self, d):
+        name = d.args[0]
+        ps = self._with_attributes(d.params, "material")
+        mtype = ps.string("type")
+        if mtype is None:
+            raise SceneError(f"MakeNamedMaterial \"{name}\": needs \"string type\"", d.loc)
+        if name in self.scene.materials:
+            self.warn("duplicate", f"material \"{name}\" redefined; the later definition is used", d.loc)
+        self.scene.materials[name] = self.material(mtype, ps, name, d)
+
+    def _d_NamedMaterial(self, d):
+        name = d.args[0]
+        if name not in self.scene.materials:
+            raise SceneError(f"NamedMaterial: material \"{name}\" is not defined", d.loc)
+        self.gs.material = name
+
+    def _d_LightSource(self, d):
+        self.light(d)
+
+    def _d_AreaLightSource(self, d):
+        self.gs.area_light = (d.args[0], self._with_attributes(d.params, "light"), d)
+
+    def _d_Shape(self, d):
+        if not self.in_world:
+            raise SceneError("Shape before WorldBegin", d.loc)
+        self.shape(d)
+
+    def _d_ObjectBegin(self, d):
+        name = d.args[0]
+        if self.current_group is not None:
+            raise SceneError("ObjectBegin inside another ObjectBegin", d.loc)
+        self.stack.append(("Attribute", self.gs.copy(), d))
+        # pbrt applies the instance's CTM on top of each shape's own CTM, so
+        # the shape CTMs are already the canonical group-relative transforms.
+        self.current_group = S.ObjectGroup(name)
+
+    def _d_ObjectEnd(self, d):
+        if self.current_group is None:
+            raise SceneError("ObjectEnd without ObjectBegin", d.loc)
+        g = self.current_group
+        if g.name in self.scene.groups:
+            self.warn("duplicate", f"object \"{g.name}\" redefined", d.loc)
+        self.scene.groups[g.name] = g
+        self.current_group = None
+        if not self.stack or self.stack[-1][0] != "Attribute":
+            raise SceneError("ObjectEnd does not close the block its ObjectBegin opened", d.loc)
+        self.gs = self.stack.pop()[1]
+
+    def _d_ObjectInstance(self, d):
+        name = d.args[0]
+        if name not in self.scene.groups:
+            raise SceneError(f"ObjectInstance: object \"{name}\" is not defined", d.loc)
+        m0, m1 = self._transforms()
+        self.scene.instances.append(S.Instance(name, m0, transform_end=m1))
+
+
+def _tri_indices(idx: np.ndarray, n_points: int, d: Directive) -> np.ndarray:
+    if idx.size % 3:
+        raise SceneError(f"{d.args[0]}: {idx.size} indices is not a multiple of 3", d.loc)
+    if idx.size and (idx.min() < 0 or idx.max() >= n_points):
+        raise SceneError(f"{d.args[0]}: index {int(idx.max()) if idx.max() >= n_points else int(idx.min())} "
+                         f"out of range for {n_points} points", d.loc)
+    return idx.reshape(-1, 3)
+
+
+def _first(*values):
+    return next(v for v in values if v is not None)
+
+
+def _plain(values):
+    if isinstance(values, np.ndarray):
+        return values.tolist()
+    return list(values)
+
+
+def _mul(a, b):
+    if isinstance(a, (int, float)) and isinstance(b, (int, float)):
+        return a * b
+    if isinstance(a, RGB) and isinstance(b, (int, float)):
+        return a.scaled(b)
+    if isinstance(b, RGB) and isinstance(a, (int, float)):
+        return b.scaled(a)
+    if isinstance(a, RGB) and isinstance(b, RGB):
+        return RGB(a.r * b.r, a.g * b.g, a.b * b.b)
+    return a  # a texture: the product is not representable without a scale texture
+
+
+def _mulrgb(value, factor):
+    if factor is None:
+        return value
+    return _mul(value, factor)
+
+
+def read(path: str, version: str | None = None, diagnostics: Diagnostics | None = None) -> Scene:
+    """Read a pbrt file (and its includes). `version` is 'pbrt-v3' or
+    'pbrt-v4'; None detects it from the content."""
+    diags = diagnostics if diagnostics is not None else Diagnostics()
+    parser = Parser(path)
+    directives = list(parser.directives())
+    if version is None:
+        version = detect_version(directives)
+    reader = _Reader(path, version, diags)
+    scene = reader.run(directives)
+    scene.source_files[:0] = parser.files
+    for p in parser.all_params:
+        if not p.looked_up:
+            diags.add("unused-parameter", f"parameter {p.decl} is not used by {version}", p.loc,
+                      "warning", (version,))
+    scene.diagnostics = diags
+    return scene

@@ -1,0 +1,1185 @@
+"""pbrt-v3 and pbrt-v4 writer.
+
+Output is what each renderer's own parser loads: v4 files use v4 names and
+parameter types, attribute blocks only and no WorldEnd; v3 files use v3
+names. Roughness is written as alpha with ``remaproughness false`` so that no
+remap is involved. Meshes above `INLINE_LIMIT` vertices go to binary PLY files
+next to the scene file; PLY meshes of the source are copied. Whatever the
+target cannot hold is reported as a diagnostic.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+
+import numpy as np
+
+from ...diagnostics import Diagnostics, SceneError
+from ...output import Output
+from ...scene import lights as L
+from ...scene import materials as M
+from ...scene import media as MD
+from ...scene import shapes as S
+from ...scene import textures as T
+from ...scene.camera import convert_fov
+from ...scene.scene import Scene
+from ...scene.spectra import (RGB, Blackbody, NamedSpectrum, SampledSpectrum, blackbody_peak_over_luminance,
+                               sampled_luminance)
+from .read import v3_alpha_to_roughness  # noqa: F401  (kept for callers that want v3 numbers)
+from .spectra_data import GLASS_ETA, METAL_RGB
+from .transforms import is_identity, to_pbrt_matrix
+
+INLINE_LIMIT = 4096  # vertices; larger meshes are written as binary PLY
+
+
+def fmt(x: float) -> str:
+    """Shortest text that reads back as the same float32-precision value."""
+    if x == int(x) and abs(x) < 1e15:
+        return str(int(x))
+    return format(x, ".9g")
+
+
+def fmt_list(values) -> str:
+    return " ".join(fmt(float(v)) for v in values)
+
+
+def fmt_array(a: np.ndarray) -> str:
+    a = np.asarray(a).reshape(-1)
+    if a.dtype.kind in "iu":
+        return " ".join(map(str, a.tolist()))
+    return " ".join(format(v, ".9g") for v in a.tolist())
+
+
+def fmt_bool(value: bool, v4: bool) -> str:
+    """pbrt-v4 writes bools bare; pbrt-v3 (and rs_pbrt) want them quoted."""
+    word = "true" if value else "false"
+    return word if v4 else f'"{word}"'
+
+
+class _Writer:
+    def __init__(self, scene: Scene, out: Output, version: str, diags: Diagnostics, main_name: str):
+        self.scene = scene
+        self.out = out
+        self.v4 = version == "pbrt-v4"
+        self.version = version
+        self.diags = diags
+        self.lines: list[str] = []
+        self.main_name = main_name
+        self.mesh_files: dict[int, str] = {}
+        self.asset_files: dict[str, str] = {}
+        self.same_family = scene.source_format in ("pbrt-v3", "pbrt-v4")
+        self.same_version = scene.source_format == version
+        self.mesh_count = 0
+
+    def note(self, code: str, message: str, severity: str = "warning"):
+        self.diags.add(code, message, None, severity, (self.scene.source_format, self.version))
+
+    def emit(self, line: str, indent: int = 0):
+        self.lines.append("    " * indent + line)
+
+    # --------------------------------------------------------------- values
+
+    def spectrum(self, name: str, value, *, light: bool = False, kind: str = "spectrum") -> tuple[str, float]:
+        """`"type name" [values]` for a value, and a scale factor the caller
+        must apply (blackbody normalisation differences)."""
+        if isinstance(value, T.TextureRef):
+            return f'"texture {name}" "{value.name}"', 1.0
+        if isinstance(value, (int, float)):
+            if kind == "float":
+                return f'"float {name}" [ {fmt(value)} ]', 1.0
+            return f'"rgb {name}" [ {fmt(value)} {fmt(value)} {fmt(value)} ]', 1.0
+        if isinstance(value, RGB):
+            return f'"rgb {name}" [ {fmt_list(value.as_tuple())} ]', 1.0
+        if isinstance(value, Blackbody):
+            return self._blackbody(name, value, light)
+        if isinstance(value, SampledSpectrum):
+            # pbrt-v3 lights use a spectrum as given; canonical ones are luminance 1.
+            factor = 1.0 / max(sampled_luminance(value), 1e-12) if light and not self.v4 else 1.0
+            if value.source_file:
+                return f'"spectrum {name}" "{self.spd_file(value)}"', factor
+            pairs = [x for pair in zip(value.wavelengths, value.values) for x in pair]
+            return f'"spectrum {name}" [ {fmt_list(pairs)} ]', factor
+        if isinstance(value, NamedSpectrum):
+            if self.v4:
+                return f'"spectrum {name}" "{value.name}"', 1.0
+            rgb = named_to_rgb(value.name)
+            if rgb is None:
+                self.note("dropped", f"named spectrum '{value.name}' has no pbrt-v3 equivalent; written as 1")
+                return f'"rgb {name}" [ 1 1 1 ]', 1.0
+            self.note("approximated", f"pbrt-v3 has no named spectra: '{value.name}' written as RGB {rgb}")
+            return f'"rgb {name}" [ {fmt_list(rgb)} ]', 1.0
+        raise SceneError(f"cannot write a value of type {type(value).__name__} for '{name}'")
+
+    def spd_file(self, s: SampledSpectrum) -> str:
+        """The spectrum as an .spd file in the output (copied from its source,
+        or written from the values when the source file is gone)."""
+        src = s.source_file if os.path.isabs(s.source_file) else os.path.join(self.scene.base_dir, s.source_file)
+        if os.path.exists(src):
+            return self.asset(s.source_file)
+        if s.source_file in self.asset_files:
+            return self.asset_files[s.source_file]
+        rel = self.out.unique(os.path.join("spds", os.path.basename(s.source_file)))
+        self.out.write_text(rel, "".join(f"{fmt(w)} {fmt(v)}\n" for w, v in zip(s.wavelengths, s.values)))
+        self.asset_files[s.source_file] = rel
+        return rel
+
+    def _blackbody(self, name: str, bb: Blackbody, light: bool) -> tuple[str, float]:
+        if self.v4:
+            # v4 lights normalise a blackbody to luminance 1, materials to peak 1.
+            want = "luminance" if light else "peak"
+            factor = _bb_factor(bb, want)
+            return f'"blackbody {name}" [ {fmt(bb.kelvin)} ]', factor
+        factor = _bb_factor(bb, "peak")
+        return f'"blackbody {name}" [ {fmt(bb.kelvin)} {fmt(factor)} ]', 1.0
+
+    def roughness(self, r: M.Roughness, names=("uroughness", "vroughness"), iso_name: str | None = None) -> list[str]:
+        out = []
+        remap = None
+        for comp in (r.alpha_u, r.alpha_v):
+            if isinstance(comp, T.TextureRef):
+                remap = r.remap
+        if r.distribution != "ggx":
+            self.note("approximated", f"{r.distribution} microfacet roughness written for pbrt's GGX (same alpha)")
+        if iso_name and r.alpha_u == r.alpha_v:
+            out.append(self.spectrum(iso_name, r.alpha_u, kind="float")[0])
+        else:
+            if iso_name and names is None:
+                a = r.alpha_u if isinstance(r.alpha_u, T.TextureRef) else 0.5 * (r.alpha_u + r.alpha_v)
+                self.note("approximated", "anisotropic roughness averaged: the pbrt-v3 material is isotropic")
+                out.append(self.spectrum(iso_name, a, kind="float")[0])
+            else:
+                out.append(self.spectrum(names[0], r.alpha_u, kind="float")[0])
+                out.append(self.spectrum(names[1], r.alpha_v, kind="float")[0])
+        if remap is not None:
+            if remap != self.version:
+                self.note("approximated", f"a roughness texture meant for {remap}'s remap is used with {self.version}'s")
+            out.append(f'"bool remaproughness" {fmt_bool(True, self.v4)}')
+        else:
+            out.append(f'"bool remaproughness" {fmt_bool(False, self.v4)}')
+        return out
+
+    # ------------------------------------------------------------ materials
+
+    def material(self, m: M.Material, refs: dict[str, str]) -> tuple[str, list[str]]:
+        """(pbrt type, parameter strings) for a material."""
+        v = self.spectrum
+        ps: list[str] = []
+        v4 = self.v4
+        if m.bump is not None:
+            ps.append(v("displacement" if v4 else "bumpmap", m.bump, kind="float")[0])
+        if m.normal_map:
+            if v4:
+                ps.append(f'"string normalmap" "{self.asset(m.normal_map)}"')
+            else:
+                self.note("dropped", f"material '{m.name}': pbrt-v3 has no normal maps")
+        if isinstance(m, M.Diffuse):
+            if v4:
+                if m.sigma not in (0, 0.0):
+                    self.note("approximated", f"material '{m.name}': pbrt-v4 has no Oren-Nayar; sigma dropped")
+                return "diffuse", ps + [v("reflectance", m.reflectance)[0]]
+            ps.append(v("Kd", m.reflectance)[0])
+            if m.sigma not in (0, 0.0):
+                ps.append(v("sigma", m.sigma, kind="float")[0])
+            return "matte", ps
+        if isinstance(m, M.Dielectric):
+            eta = m.eta
+            if not _is_one(m.reflectance) or not _is_one(m.transmittance):
+                if v4:
+                    self.note("approximated", f"material '{m.name}': pbrt-v4 dielectric has no Kr/Kt scales; dropped")
+            if v4:
+                ps.append(self._eta("eta", eta))
+                if m.thin:
+                    return "thindielectric", ps
+                return "dielectric", ps + self.roughness(m.roughness)
+            if isinstance(eta, (NamedSpectrum, SampledSpectrum)):
+                e = GLASS_ETA.get(eta.name, 1.5) if isinstance(eta, NamedSpectrum) else _mean_in_visible(eta)
+                self.note("approximated", f"material '{m.name}': pbrt-v3 glass takes a single eta; {fmt(e)} written")
+                eta = e
+            ps.append(v("eta", eta, kind="float")[0])
+            if not _is_one(m.reflectance):
+                ps.append(v("Kr", m.reflectance)[0])
+            if not _is_one(m.transmittance):
+                ps.append(v("Kt", m.transmittance)[0])
+            if m.thin:
+                self.note("approximated", f"material '{m.name}': pbrt-v3 has no thin dielectric; written as glass")
+            return "glass", ps + self.roughness(m.roughness)
+        if isinstance(m, M.Conductor):
+            if m.reflectance is not None:
+                if v4:
+                    return "conductor", ps + [v("reflectance", m.reflectance)[0]] + self.roughness(m.roughness)
+                if m.roughness.is_smooth:
+                    return "mirror", ps + [v("Kr", m.reflectance)[0]]
+                eta_k = _reflectance_to_eta_k(m.reflectance)
+                if eta_k is None:
+                    self.note("approximated", f"material '{m.name}': a textured conductor reflectance is written as a mirror")
+                    return "mirror", ps + [v("Kr", m.reflectance)[0]]
+                ps += [v("eta", eta_k[0])[0], v("k", eta_k[1])[0]]
+                return "metal", ps + self.roughness(m.roughness, iso_name=None)
+            default_cu = (isinstance(m.eta, NamedSpectrum) and m.eta.name == "metal-Cu-eta"
+                          and isinstance(m.k, NamedSpectrum) and m.k.name == "metal-Cu-k")
+            if not default_cu:
+                ps += [v("eta", m.eta)[0], v("k", m.k)[0]]
+            return ("conductor" if v4 else "metal"), ps + self.roughness(m.roughness)
+        if isinstance(m, M.CoatedDiffuse):
+            if v4:
+                if not _is_one(m.specular):
+                    self.note("approximated", f"material '{m.name}': pbrt-v4 coateddiffuse has no specular scale "
+                              f"(Ks); the coat is a physical dielectric", "note")
+                ps += [v("reflectance", m.diffuse)[0], self._eta("eta", m.eta)]
+                ps += self.roughness(m.roughness)
+                ps.append(v("thickness", m.thickness if m.model == "layered" else 0.01, kind="float")[0])
+                if not _is_zero(m.albedo):
+                    ps.append(v("albedo", m.albedo)[0])
+                if not _is_zero(m.g):
+                    ps.append(v("g", m.g, kind="float")[0])
+                if m.max_depth != 10:
+                    ps.append(f'"integer maxdepth" [ {m.max_depth} ]')
+                if m.n_samples != 1:
+                    ps.append(f'"integer nsamples" [ {m.n_samples} ]')
+                return "coateddiffuse", ps
+            if m.model == "ashikhmin-shirley":
+                return "substrate", ps + [v("Kd", m.diffuse)[0], v("Ks", m.specular)[0]] + self.roughness(m.roughness)
+            if m.model != "pbrt-v3-plastic":
+                self.note("approximated", f"material '{m.name}': a layered coated diffuse is written as pbrt-v3 plastic")
+            if not (isinstance(m.eta, (int, float)) and abs(m.eta - 1.5) < 1e-6):
+                self.note("approximated", f"material '{m.name}': pbrt-v3 plastic has a fixed eta of 1.5")
+            ps += [v("Kd", m.diffuse)[0], v("Ks", m.specular)[0]]
+            return "plastic", ps + self.roughness(m.roughness, names=None, iso_name="roughness")
+        if isinstance(m, M.CoatedConductor):
+            if v4:
+                if m.reflectance is not None:
+                    ps.append(v("reflectance", m.reflectance)[0])
+                else:
+                    ps += [v("conductor.eta", m.conductor_eta)[0], v("conductor.k", m.conductor_k)[0]]
+                ps += [p.replace('"float ', '"float conductor.', 1) for p in self.roughness(m.conductor_roughness)[:-1]]
+                ps += [p.replace('"float ', '"float interface.', 1) for p in self.roughness(m.interface_roughness)]
+                ps += [self._eta("interface.eta", m.interface_eta), v("thickness", m.thickness, kind="float")[0]]
+                return "coatedconductor", ps
+            self.note("approximated", f"material '{m.name}': pbrt-v3 has no coated conductor; written as metal")
+            if m.reflectance is not None:
+                return "mirror", ps + [v("Kr", m.reflectance)[0]]
+            ps += [v("eta", m.conductor_eta)[0], v("k", m.conductor_k)[0]]
+            return "metal", ps + self.roughness(m.conductor_roughness)
+        if isinstance(m, M.DiffuseTransmission):
+            if v4:
+                ps += [v("reflectance", m.reflectance)[0], v("transmittance", m.transmittance)[0]]
+                if not _is_one(m.scale):
+                    ps.append(v("scale", m.scale, kind="float")[0])
+                return "diffusetransmission", ps
+            ps += [v("Kd", m.scale if not isinstance(m.scale, T.TextureRef) else 1.0)[0], '"rgb Ks" [ 0 0 0 ]',
+                   v("reflect", m.reflectance)[0], v("transmit", m.transmittance)[0]]
+            return "translucent", ps
+        if isinstance(m, M.Mix):
+            a, b = (refs.get(n, n) for n in m.materials)
+            ps.append(v("amount", m.amount, kind="float")[0])
+            if v4:
+                return "mix", ps + [f'"string materials" [ "{a}" "{b}" ]']
+            return "mix", ps + [f'"string namedmaterial1" "{b}"', f'"string namedmaterial2" "{a}"']
+        if isinstance(m, M.Interface):
+            return ("interface" if v4 else "none"), ps
+        if isinstance(m, M.Principled):
+            if not v4:
+                return "disney", ps + self._principled_v3(m)
+            self.note("approximated", f"material '{m.name}': pbrt-v4 has no principled BSDF; written as "
+                      + ("conductor" if _num(m.metallic) >= 0.5 else "coateddiffuse"))
+            alpha = _num(m.roughness) ** 2
+            if _num(m.metallic) >= 0.5:
+                return "conductor", ps + [v("reflectance", m.base_color)[0]] + self.roughness(M.Roughness(alpha, alpha))
+            return "coateddiffuse", ps + [v("reflectance", m.base_color)[0]] + self.roughness(M.Roughness(alpha, alpha))
+        if isinstance(m, M.Subsurface):
+            if m.preset:
+                ps.append(f'"string name" "{m.preset}"')
+            for name, val in (("sigma_a", m.sigma_a), ("sigma_s", m.sigma_s), ("mfp", m.mfp)):
+                if val is not None:
+                    ps.append(v(name, val)[0])
+            if m.reflectance is not None:
+                ps.append(v("reflectance" if v4 else "Kd", m.reflectance)[0])
+            ps += [self._eta("eta", m.eta), v("scale", m.scale, kind="float")[0], v("g", m.g, kind="float")[0]]
+            ps += self.roughness(m.roughness)
+            kind = "subsurface" if v4 or m.reflectance is None else "kdsubsurface"
+            return kind, ps
+        if isinstance(m, M.Measured):
+            if v4:
+                return "measured", ps + [f'"string filename" "{self.asset(m.filename)}"']
+            self.note("approximated", f"material '{m.name}': pbrt-v3 cannot read pbrt-v4 measured BSDFs; diffuse written")
+            return "matte", ps
+        if isinstance(m, M.Unknown):
+            if m.source_format == self.version:
+                return m.type, ps + [_raw_param(k, val) for k, val in m.params.items()]
+            if m.source_format in ("pbrt-v3", "pbrt-v4") and m.type == "uber" and not v4:
+                return m.type, ps + [_raw_param(k, val) for k, val in m.params.items()]
+            kd = _unknown_colour(m)
+            self.note("approximated", f"material '{m.name}' ({m.source_format} '{m.type}') has no {self.version} "
+                      f"equivalent; written as diffuse")
+            return ("diffuse" if v4 else "matte"), ps + [v("reflectance" if v4 else "Kd", kd)[0]]
+        raise SceneError(f"material '{m.name}': no pbrt writer for {type(m).__name__}")
+
+    def _eta(self, name: str, eta) -> str:
+        if isinstance(eta, (int, float)) or isinstance(eta, T.TextureRef):
+            return self.spectrum(name, eta, kind="float")[0]
+        return self.spectrum(name, eta)[0]
+
+    def _principled_v3(self, m: M.Principled) -> list[str]:
+        v = self.spectrum
+        fl = lambda n, x: v(n, x, kind="float")[0]  # noqa: E731
+        return [v("color", m.base_color)[0], fl("metallic", m.metallic), fl("roughness", m.roughness),
+                fl("speculartint", m.specular_tint), fl("anisotropic", m.anisotropic), fl("sheen", m.sheen),
+                fl("sheentint", m.sheen_tint), fl("clearcoat", m.clearcoat), fl("clearcoatgloss", m.clearcoat_gloss),
+                fl("eta", m.eta), fl("spectrans", m.spec_trans), fl("difftrans", m.diff_trans),
+                fl("flatness", m.flatness), f'"bool thin" {fmt_bool(m.thin, False)}']
+
+    # -------------------------------------------------------------- textures
+
+    def texture(self, t: T.Texture) -> None:
+        v = self.spectrum
+        kind = "float" if t.kind == "float" else ("spectrum" if self.v4 else "color")
+        ps: list[str] = []
+        mapping = getattr(t, "mapping", None)
+        if mapping is not None:
+            ps += self._mapping(mapping)
+        if isinstance(t, T.ImageTexture):
+            cls = "imagemap"
+            ps.insert(0, f'"string filename" "{self.asset(t.filename)}"')
+            if self.v4:
+                enc = {"srgb": "sRGB", "linear": "linear"}.get(t.encoding, t.encoding)
+                ps.append(f'"string encoding" "{enc}"')
+                filt = t.filter if t.filter in ("point", "bilinear", "trilinear", "ewa") else "bilinear"
+                if filt != "bilinear":
+                    ps.append(f'"string filter" "{filt}"')
+            else:
+                if t.encoding.startswith("gamma"):
+                    self.note("approximated", f"texture '{t.name}': pbrt-v3 decodes 8-bit images with sRGB, "
+                              f"not '{t.encoding}'")
+                ps.append(f'"bool gamma" {fmt_bool(t.encoding != "linear", False)}')
+                if t.filter == "trilinear":
+                    ps.append(f'"bool trilinear" {fmt_bool(True, False)}')
+                elif t.filter != "ewa":
+                    self.note("approximated", f"texture '{t.name}': pbrt-v3 filters with EWA or trilinear; "
+                              f"'{t.filter}' written as EWA", "note")
+            if t.wrap != "repeat":
+                ps.append(f'"string wrap" "{t.wrap}"')
+            if t.scale != 1.0:
+                ps.append(f'"float scale" [ {fmt(t.scale)} ]')
+            if t.invert:
+                ps.append(f'"bool invert" {fmt_bool(True, self.v4)}')
+            if t.max_anisotropy != 8.0:
+                ps.append(f'"float maxanisotropy" [ {fmt(t.max_anisotropy)} ]')
+        elif isinstance(t, T.CheckerboardTexture):
+            cls = "checkerboard"
+            ps += [v("tex1", t.tex1, kind=t.kind)[0], v("tex2", t.tex2, kind=t.kind)[0]]
+            if t.dimension != 2:
+                ps.append(f'"integer dimension" [ {t.dimension} ]')
+        elif isinstance(t, T.ScaleTexture):
+            cls = "scale"
+            if self.v4:
+                sc = t.scale
+                if not isinstance(sc, (int, float, T.TextureRef)):
+                    if isinstance(sc, RGB) and t.kind != "float":
+                        # v4's scale is a float texture: fold an RGB factor into tex when it is a value.
+                        if isinstance(t.tex, RGB) or isinstance(t.tex, (int, float)):
+                            ps += [v("tex", _mul_rgb(t.tex, sc), kind=t.kind)[0], '"float scale" [ 1 ]']
+                            self.texture_line(t, kind, cls, ps)
+                            return
+                    self.note("approximated", f"texture '{t.name}': pbrt-v4 scale takes a float; luminance used")
+                    sc = sc.luminance() if isinstance(sc, RGB) else 1.0
+                ps += [v("tex", t.tex, kind=t.kind)[0], v("scale", sc, kind="float")[0]]
+            else:
+                ps += [v("tex1", t.tex, kind=t.kind)[0], v("tex2", t.scale, kind=t.kind)[0]]
+        elif isinstance(t, T.MixTexture):
+            cls = "mix"
+            ps += [v("tex1", t.tex1, kind=t.kind)[0], v("tex2", t.tex2, kind=t.kind)[0],
+                   v("amount", t.amount, kind="float")[0]]
+        elif isinstance(t, T.ConstantTexture):
+            cls = "constant"
+            ps.append(v("value", t.value, kind=t.kind)[0])
+        elif isinstance(t, T.ProceduralTexture):
+            cls = t.type
+            if t.source_format not in ("pbrt-v3", "pbrt-v4"):
+                self.note("approximated", f"texture '{t.name}': {t.source_format} procedural '{t.type}' written as a constant")
+                cls, ps = "constant", [v("value", 0.5, kind=t.kind)[0]]
+            else:
+                ps += [_raw_param(k, val) for k, val in t.params.items()]
+                if t.type == "uv" and self.v4:
+                    self.note("dropped", f"texture '{t.name}': pbrt-v4 has no 'uv' texture")
+                    cls, ps = "constant", [v("value", 0.5, kind=t.kind)[0]]
+        else:
+            raise SceneError(f"texture '{t.name}': no pbrt writer for {type(t).__name__}")
+        self.texture_line(t, kind, cls, ps)
+
+    def texture_line(self, t, kind, cls, ps):
+        # 3D mappings are relative to the CTM at the Texture directive.
+        m = getattr(t, "mapping", None)
+        frame = m.transform if m is not None and m.kind != "uv" and not is_identity(m.transform) else None
+        if frame is not None:
+            self.emit("AttributeBegin")
+            self.emit(f"Transform [ {fmt_list(to_pbrt_matrix(np.linalg.inv(frame)))} ]", 1)
+        self.emit(f'Texture "{t.name}" "{kind}" "{cls}"', 1 if frame is not None else 0)
+        for p in ps:
+            self.emit(p, 2 if frame is not None else 1)
+        if frame is not None:
+            self.emit("AttributeEnd")
+
+    def _mapping(self, m: T.UVMapping) -> list[str]:
+        ps = []
+        if m.kind != "uv":
+            ps.append(f'"string mapping" "{m.kind}"')
+        if m.su != 1.0:
+            ps.append(f'"float uscale" [ {fmt(m.su)} ]')
+        if m.sv != 1.0:
+            ps.append(f'"float vscale" [ {fmt(m.sv)} ]')
+        if m.du != 0.0:
+            ps.append(f'"float udelta" [ {fmt(m.du)} ]')
+        if m.dv != 0.0:
+            ps.append(f'"float vdelta" [ {fmt(m.dv)} ]')
+        if m.kind == "planar":
+            vt = "vector3" if self.v4 else "vector"
+            ps += [f'"{vt} v1" [ {fmt_list(m.v1)} ]', f'"{vt} v2" [ {fmt_list(m.v2)} ]']
+        return ps
+
+    # ----------------------------------------------------------------- assets
+
+    def asset(self, filename: str) -> str:
+        """Copy a file the scene refers to into the output folder; returns the
+        name to write. Relative names inside the scene folder keep their path."""
+        if filename in self.asset_files:
+            return self.asset_files[filename]
+        src = filename if os.path.isabs(filename) else os.path.join(self.scene.base_dir, filename)
+        rel = os.path.normpath(filename)
+        if os.path.isabs(filename) or rel.startswith(".."):
+            rel = os.path.join("assets", os.path.basename(filename))
+        rel = self.out.unique(rel)
+        if os.path.exists(src):
+            self.out.copy(src, rel)
+        else:
+            self.note("missing-file", f"'{filename}' does not exist; the reference is written but no file copied")
+        self.asset_files[filename] = rel.replace(os.sep, "/")
+        return self.asset_files[filename]
+
+    def mesh_params(self, mesh: S.MeshData) -> list[str]:
+        key = id(mesh)
+        if key in self.mesh_files:
+            return [f'"string filename" "{self.mesh_files[key]}"']
+        if mesh.source_file and mesh.source_format == "ply" and not mesh.loaded:
+            rel = self.asset(mesh.source_file)
+            self.mesh_files[key] = rel
+            return [f'"string filename" "{rel}"']
+        mesh.load()
+        if len(mesh.positions) > INLINE_LIMIT or (mesh.source_file and mesh.source_format == "ply"):
+            from ...assets.ply import write_ply
+            stem = os.path.splitext(os.path.basename(mesh.source_file))[0] if mesh.source_file else "mesh"
+            self.mesh_count += 1
+            rel = self.out.unique(f"meshes/{stem}.ply" if mesh.source_file else f"meshes/mesh-{self.mesh_count:04d}.ply")
+            write_ply(self.out.path(rel), mesh.positions, mesh.indices, normals=mesh.normals, uvs=mesh.uvs,
+                      face_ids=mesh.face_ids)
+            self.mesh_files[key] = rel
+            return [f'"string filename" "{rel}"']
+        return self.inline_mesh(mesh)
+
+    def inline_mesh(self, mesh: S.MeshData) -> list[str]:
+        pt = "point3" if self.v4 else "point"
+        nt = "normal" if self.v4 else "normal"
+        out = [f'"integer indices" [ {fmt_array(mesh.indices)} ]', f'"{pt} P" [ {fmt_array(mesh.positions)} ]']
+        if mesh.normals is not None:
+            out.append(f'"{nt} N" [ {fmt_array(mesh.normals)} ]')
+        if mesh.uvs is not None:
+            out.append(f'"point2 uv" [ {fmt_array(mesh.uvs)} ]' if self.v4 else f'"float uv" [ {fmt_array(mesh.uvs)} ]')
+        if mesh.tangents is not None:
+            out.append(f'"{"vector3" if self.v4 else "vector"} S" [ {fmt_array(mesh.tangents)} ]')
+        if mesh.face_ids is not None:
+            out.append(f'"integer faceIndices" [ {fmt_array(mesh.face_ids)} ]')
+        return out
+
+    # ----------------------------------------------------------------- shapes
+
+    def shape(self, s: S.Shape, refs: dict[str, str], indent: int) -> None:
+        e = lambda line: self.emit(line, indent + 1)  # noqa: E731
+        self.emit("AttributeBegin", indent)
+        if s.media is not None:
+            e(f'MediumInterface "{s.media.inside or ""}" "{s.media.outside or ""}"')
+        if s.material is not None:
+            e(f'NamedMaterial "{refs.get(s.material, s.material)}"')
+        if s.emission is not None:
+            self.area_light(s, e)
+        self.transform(s.transform, s.transform_end, e)
+        if s.reverse_orientation:
+            e("ReverseOrientation")
+        stype, ps = self.shape_params(s)
+        if s.alpha is not None:
+            ps.append(self.spectrum("alpha", s.alpha, kind="float")[0])
+        e(f'Shape "{stype}"')
+        for p in ps:
+            self.emit(p, indent + 2)
+        self.emit("AttributeEnd", indent)
+
+    def transform(self, m0, m1, e):
+        if m1 is not None and not np.array_equal(m0, m1):
+            e("ActiveTransform StartTime")
+            e(f"Transform [ {fmt_list(to_pbrt_matrix(m0))} ]")
+            e("ActiveTransform EndTime")
+            e(f"Transform [ {fmt_list(to_pbrt_matrix(m1))} ]")
+            e("ActiveTransform All")
+        elif not is_identity(m0):
+            e(f"Transform [ {fmt_list(to_pbrt_matrix(m0))} ]")
+
+    def shape_params(self, s: S.Shape) -> tuple[str, list[str]]:
+        if isinstance(s, S.TriangleMesh):
+            ps = self.mesh_params(s.mesh)
+            return ("plymesh" if ps[0].startswith('"string filename"') else "trianglemesh"), ps
+        if isinstance(s, S.Sphere):
+            ps = [f'"float radius" [ {fmt(s.radius)} ]']
+            if s.z_min is not None:
+                ps.append(f'"float zmin" [ {fmt(s.z_min)} ]')
+            if s.z_max is not None:
+                ps.append(f'"float zmax" [ {fmt(s.z_max)} ]')
+            if s.phi_max != 360.0:
+                ps.append(f'"float phimax" [ {fmt(s.phi_max)} ]')
+            return "sphere", ps
+        if isinstance(s, S.Disk):
+            ps = [f'"float radius" [ {fmt(s.radius)} ]']
+            if s.height:
+                ps.append(f'"float height" [ {fmt(s.height)} ]')
+            if s.inner_radius:
+                ps.append(f'"float innerradius" [ {fmt(s.inner_radius)} ]')
+            if s.phi_max != 360.0:
+                ps.append(f'"float phimax" [ {fmt(s.phi_max)} ]')
+            return "disk", ps
+        if isinstance(s, S.Cylinder):
+            ps = [f'"float radius" [ {fmt(s.radius)} ]', f'"float zmin" [ {fmt(s.z_min)} ]',
+                  f'"float zmax" [ {fmt(s.z_max)} ]']
+            if s.phi_max != 360.0:
+                ps.append(f'"float phimax" [ {fmt(s.phi_max)} ]')
+            return "cylinder", ps
+        if isinstance(s, (S.Rectangle, S.Cube)):
+            return "trianglemesh", self.inline_mesh(primitive_mesh(s))
+        if isinstance(s, S.SubdivisionSurface):
+            pt = "point3" if self.v4 else "point"
+            return "loopsubdiv", [f'"integer levels" [ {s.levels} ]', f'"integer indices" [ {fmt_array(s.mesh.indices)} ]',
+                                  f'"{pt} P" [ {fmt_array(s.mesh.positions)} ]']
+        if isinstance(s, S.Curves):
+            pt = "point3" if self.v4 else "point"
+            ps = [f'"{pt} P" [ {fmt_array(s.points)} ]', f'"string basis" "{s.basis}"', f'"integer degree" [ {s.degree} ]',
+                  f'"string type" "{s.curve_type}"', f'"float width0" [ {fmt(s.width0)} ]',
+                  f'"float width1" [ {fmt(s.width1)} ]']
+            if s.normals is not None:
+                ps.append(f'"{"normal" if self.v4 else "normal"} N" [ {fmt_array(s.normals)} ]')
+            if s.split_depth != 3:
+                ps.append(f'"integer splitdepth" [ {s.split_depth} ]')
+            return "curve", ps
+        if isinstance(s, S.UnknownShape):
+            if s.source_format in ("pbrt-v3", "pbrt-v4") and (s.source_format == self.version or not self.v4):
+                return s.type, [_raw_param(k, val) for k, val in s.params.items()]
+            self.note("dropped", f"shape '{s.type}' of {s.source_format} has no {self.version} equivalent")
+            return "sphere", ['"float radius" [ 0 ]']
+        raise SceneError(f"no pbrt writer for shape {type(s).__name__}")
+
+    def area_light(self, s: S.Shape, e) -> None:
+        em = s.emission
+        ps = []
+        scale = em.scale
+        le, f = self.spectrum("L", em.radiance, light=True)
+        scale *= f
+        ps.append(le)
+        if em.two_sided:
+            ps.append(f'"bool twosided" {fmt_bool(True, self.v4)}')
+        if em.power is not None:
+            if self.v4:
+                ps.append(f'"float power" [ {fmt(em.power)} ]')
+            else:
+                from ...passes.power import area_power_scale
+                scale *= area_power_scale(s, em)
+                self.note("approximated", "area light power resolved into a radiance scale for pbrt-v3", "note")
+        if scale != 1.0:
+            ps.append(f'"float scale" [ {fmt(scale)} ]' if self.v4 else f'"rgb scale" [ {fmt(scale)} {fmt(scale)} {fmt(scale)} ]')
+        if em.filename:
+            if self.v4:
+                ps.append(f'"string filename" "{self.asset(em.filename)}"')
+            else:
+                self.note("dropped", "pbrt-v3 area lights cannot take an image")
+        e('AreaLightSource "diffuse"')
+        for p in ps:
+            e("    " + p)
+
+    # ----------------------------------------------------------------- lights
+
+    def light(self, light: L.Light) -> None:
+        self.emit("AttributeBegin")
+        e = lambda line: self.emit(line, 1)  # noqa: E731
+        if light.medium:
+            e(f'MediumInterface "{light.medium}" "{light.medium}"')
+        self.transform(light.transform, None, e)
+        ps: list[str] = []
+        scale = light.scale
+        pt = "point3" if self.v4 else "point"
+        power = light.power
+        if isinstance(light, L.PointLight):
+            ltype = "point"
+            s, f = self.spectrum("I", light.intensity, light=True)
+            ps.append(s)
+            scale *= f
+            if light.radius:
+                self.note("approximated", "pbrt point lights have no radius; written as a point")
+        elif isinstance(light, L.SpotLight):
+            ltype = "spot"
+            s, f = self.spectrum("I", light.intensity, light=True)
+            ps += [s, f'"{pt} from" [ 0 0 0 ]', f'"{pt} to" [ 0 0 1 ]',
+                   f'"float coneangle" [ {fmt(light.cone_angle)} ]', f'"float conedelta" [ {fmt(light.cone_delta)} ]']
+            scale *= f
+            want = "smoothstep" if self.v4 else "quartic"
+            if light.falloff != want:
+                self.note("approximated", f"spot falloff: {light.falloff} profile written as {self.version}'s {want}", "note")
+        elif isinstance(light, L.DistantLight):
+            ltype = "distant"
+            s, f = self.spectrum("L", light.irradiance, light=True)
+            ps += [s, f'"{pt} from" [ 0 0 0 ]', f'"{pt} to" [ 0 0 1 ]']
+            scale *= f
+            if power is not None:
+                if self.v4:
+                    ps.append(f'"float illuminance" [ {fmt(power)} ]')
+                else:
+                    from ...passes.power import distant_illuminance_scale
+                    scale *= distant_illuminance_scale(light)
+                    self.note("approximated", "distant light illuminance resolved into a scale for pbrt-v3", "note")
+                power = None
+        elif isinstance(light, L.EnvironmentLight):
+            ltype = "infinite"
+            if light.filename:
+                fn = self.envmap(light)
+                ps.append(f'"string {"filename" if self.v4 else "mapname"}" "{fn}"')
+                if not _is_one(light.radiance):
+                    if self.v4:
+                        if isinstance(light.radiance, (int, float)):
+                            scale *= light.radiance
+                        else:
+                            self.note("approximated", "pbrt-v4 cannot tint an image environment; the tint's luminance is used")
+                            scale *= light.radiance.luminance() if isinstance(light.radiance, RGB) else 1.0
+                    else:
+                        ps.append(self.spectrum("L", light.radiance, light=True)[0])
+            else:
+                s, f = self.spectrum("L", light.radiance, light=True)
+                ps.append(s)
+                scale *= f
+            if light.illuminance is not None:
+                if self.v4:
+                    ps.append(f'"float illuminance" [ {fmt(light.illuminance)} ]')
+                else:
+                    self.note("approximated", "environment illuminance target is not supported by pbrt-v3; ignored")
+            if light.portal is not None:
+                if self.v4:
+                    ps.append(f'"point3 portal" [ {fmt_array(np.asarray(light.portal))} ]')
+                else:
+                    self.note("dropped", "pbrt-v3 has no light portals")
+        elif isinstance(light, (L.GoniometricLight, L.ProjectionLight)):
+            ltype = "goniometric" if isinstance(light, L.GoniometricLight) else "projection"
+            if not (self.v4 and ltype == "projection"):
+                s, f = self.spectrum("I", light.intensity, light=True)
+                ps.append(s)
+                scale *= f
+            ps.append(f'"string {"filename" if self.v4 else "mapname"}" "{self.asset(light.filename)}"')
+            if ltype == "projection":
+                ps.append(f'"float fov" [ {fmt(light.fov)} ]')
+        elif isinstance(light, (L.SunLight, L.SkyLight)):
+            self.note("dropped", f"{type(light).__name__}: pbrt has no sun or sky light (baking is not implemented yet)")
+            self.lines.pop() if False else None
+            self.emit("AttributeEnd")
+            return
+        elif isinstance(light, L.UnknownLight):
+            if light.source_format == self.version:
+                ltype = light.type
+                ps += [_raw_param(k, v) for k, v in light.params.items()]
+            else:
+                self.note("dropped", f"light '{light.type}' of {light.source_format} has no pbrt equivalent")
+                self.emit("AttributeEnd")
+                return
+        else:
+            raise SceneError(f"no pbrt writer for light {type(light).__name__}")
+        if power is not None:
+            if self.v4:
+                ps.append(f'"float power" [ {fmt(power)} ]')
+            else:
+                from ...passes.power import light_power_scale
+                scale *= light_power_scale(light)
+                self.note("approximated", f"{ltype} light power resolved into a scale for pbrt-v3", "note")
+        if scale != 1.0:
+            ps.append(f'"float scale" [ {fmt(scale)} ]' if self.v4 else f'"rgb scale" [ {fmt(scale)} {fmt(scale)} {fmt(scale)} ]')
+        e(f'LightSource "{ltype}"')
+        for p in ps:
+            self.emit(p, 2)
+        self.emit("AttributeEnd")
+
+    def envmap(self, light: L.EnvironmentLight) -> str:
+        want = "equal-area" if self.v4 else "equirect"
+        if light.mapping == want:
+            return self.asset(light.filename)
+        from ...assets import envmap as EM
+        from ...assets.images import read_image, write_image
+        src = light.filename if os.path.isabs(light.filename) else os.path.join(self.scene.base_dir, light.filename)
+        if not os.path.exists(src):
+            self.note("missing-file", f"environment map '{light.filename}' does not exist; not converted")
+            return light.filename
+        img = read_image(src)
+        conv = EM.equirect_to_equal_area(img) if want == "equal-area" else EM.equal_area_to_equirect(img)
+        stem = os.path.splitext(os.path.basename(light.filename))[0]
+        rel = self.out.unique(f"textures/{stem}-{'equalarea' if want == 'equal-area' else 'equirect'}.exr")
+        write_image(self.out.path(rel), conv)
+        self.note("asset", f"environment map '{light.filename}' resampled from {light.mapping} to {want}: {rel}", "note")
+        return rel
+
+    # ---------------------------------------------------------- render opts
+
+    def options(self) -> None:
+        o = self.scene.options
+        c, film = o.camera, o.film
+        if self.scene.options.transform_times != (0.0, 1.0):
+            self.emit(f"TransformTimes {fmt(o.transform_times[0])} {fmt(o.transform_times[1])}")
+        if c.medium:
+            for name, med in self.scene.media.items():
+                self.medium(name, med, in_world=False)
+            self.emit(f'MediumInterface "" "{c.medium}"')
+        self.camera_transform(c)
+        ps = []
+        if c.projection == "perspective":
+            ctype = "perspective"
+            fov = convert_fov(c.fov, c.fov_axis, "smaller", film.width, film.height)
+            ps.append(f'"float fov" [ {fmt(fov)} ]')
+        elif c.projection == "orthographic":
+            ctype = "orthographic"
+        elif c.projection == "spherical":
+            ctype = "spherical" if self.v4 else "environment"
+            mapping = c.params.get("mapping", "equirect")
+            if self.v4:
+                ps.append(f'"string mapping" "{"equirectangular" if mapping == "equirect" else "equalarea"}"')
+            elif mapping != "equirect":
+                self.note("approximated", "pbrt-v3 environment camera is equirectangular; equal-area mapping changed")
+        elif c.projection == "realistic":
+            ctype = "realistic"
+            ps += [_raw_param(k[5:], v) for k, v in c.params.items() if k.startswith("pbrt:")]
+        else:
+            raise SceneError(f"no pbrt camera for projection '{c.projection}'")
+        if c.projection in ("perspective", "orthographic", "realistic") and c.lens_radius > 0:
+            ps += [f'"float lensradius" [ {fmt(c.lens_radius)} ]', f'"float focaldistance" [ {fmt(c.focus_distance)} ]']
+        if c.screen_window is not None:
+            ps.append(f'"float screenwindow" [ {fmt_list(c.screen_window)} ]')
+        if c.frame_aspect_ratio is not None:
+            ps.append(f'"float frameaspectratio" [ {fmt(c.frame_aspect_ratio)} ]')
+        if (c.shutter_open, c.shutter_close) != (0.0, 1.0):
+            ps += [f'"float shutteropen" [ {fmt(c.shutter_open)} ]', f'"float shutterclose" [ {fmt(c.shutter_close)} ]']
+        if c.near_clip is not None or c.far_clip is not None:
+            self.note("dropped", "pbrt cameras have no clipping planes", "note")
+        self.directive("Camera", ctype, ps)
+        self.film()
+        self.filter()
+        self.sampler()
+        self.integrator()
+        acc = o.params.get("pbrt:accelerator")
+        if acc is not None:
+            self.directive("Accelerator", acc[0], [_raw_param(k, v) for k, v in acc[1].items()])
+        for k, v in o.params.items():
+            if k.startswith("pbrt-v4:option:"):
+                if self.v4:
+                    self.emit(f"Option {_raw_param(k[len('pbrt-v4:option:'):], v)}")
+                else:
+                    self.note("dropped", f"pbrt-v4 Option {k[len('pbrt-v4:option:'):]} has no pbrt-v3 equivalent")
+        cs = o.params.get("pbrt-v4:colorspace")
+        if cs and self.v4:
+            self.emit(f'ColorSpace "{cs}"')
+
+    def camera_transform(self, c) -> None:
+        m = np.asarray(c.transform, dtype=np.float64)
+        r = m[:3, :3]
+        orthonormal = np.allclose(r.T @ r, np.eye(3), atol=1e-9) and np.linalg.det(r) > 0
+        if c.transform_end is not None and not np.array_equal(c.transform, c.transform_end):
+            e = lambda line: self.emit(line)  # noqa: E731
+            self.transform(np.linalg.inv(m), np.linalg.inv(c.transform_end), e)
+            return
+        if orthonormal and np.allclose(m[3], (0, 0, 0, 1)):
+            eye, d, up = m[:3, 3], r[:, 2], r[:, 1]
+            target = eye + d
+            self.emit(f"LookAt {fmt_list(eye)}  {fmt_list(target)}  {fmt_list(up)}")
+        else:
+            self.emit(f"Transform [ {fmt_list(to_pbrt_matrix(np.linalg.inv(m)))} ]")
+
+    def directive(self, name: str, type_: str, ps: list[str]) -> None:
+        self.emit(f'{name} "{type_}"')
+        for p in ps:
+            self.emit(p, 1)
+
+    def film(self) -> None:
+        f = self.scene.options.film
+        c = self.scene.options.camera
+        ps = [f'"integer xresolution" [ {f.width} ]', f'"integer yresolution" [ {f.height} ]']
+        if f.filename:
+            ps.append(f'"string filename" "{f.filename}"')
+        if f.crop is not None:
+            ps.append(f'"float cropwindow" [ {fmt_list(f.crop)} ]')
+        if f.diagonal_mm != 35.0:
+            ps.append(f'"float diagonal" [ {fmt(f.diagonal_mm)} ]')
+        if self.v4:
+            ftype = f.kind if f.kind in ("rgb", "gbuffer", "spectral") else "rgb"
+            shutter = c.shutter_close - c.shutter_open
+            iso = 100.0 * f.exposure / shutter if shutter > 0 else 100.0 * f.exposure
+            if abs(iso - 100.0) > 1e-9:
+                ps.append(f'"float iso" [ {fmt(iso)} ]')
+            if f.white_balance:
+                ps.append(f'"float whitebalance" [ {fmt(f.white_balance)} ]')
+            if f.sensor != "cie1931":
+                ps.append(f'"string sensor" "{f.sensor}"')
+            if math.isfinite(f.max_component_value):
+                ps.append(f'"float maxcomponentvalue" [ {fmt(f.max_component_value)} ]')
+            for k, v in f.params.items():
+                if k == "pbrt-v4:savefp16":
+                    ps.append(f'"bool savefp16" {fmt_bool(v, True)}')
+                elif k == "pbrt-v4:pixelbounds":
+                    ps.append(f'"integer pixelbounds" [ {" ".join(map(str, v))} ]')
+                elif k.startswith("pbrt-v4:") and " " in k:
+                    ps.append(_raw_param(k[len("pbrt-v4:"):], v))
+                elif k == "pbrt-v4:coordinatesystem":
+                    ps.append(f'"string coordinatesystem" "{v}"')
+        else:
+            ftype = "image"
+            if f.kind not in ("rgb",):
+                self.note("approximated", f"pbrt-v3 has only the image film; '{f.kind}' film written as image")
+            if f.exposure != 1.0:
+                ps.append(f'"float scale" [ {fmt(f.exposure)} ]')
+            if math.isfinite(f.max_component_value):
+                ps.append(f'"float maxsampleluminance" [ {fmt(f.max_component_value)} ]')
+            if f.white_balance or f.sensor != "cie1931":
+                self.note("dropped", "pbrt-v3 film has no sensor or white balance")
+        self.directive("Film", ftype, ps)
+
+    def filter(self) -> None:
+        f = self.scene.options.filter
+        kind = "sinc" if f.kind == "lanczos" else f.kind
+        if kind not in ("box", "gaussian", "mitchell", "sinc", "triangle"):
+            self.note("approximated", f"pixel filter '{f.kind}' written as gaussian")
+            kind = "gaussian"
+        rx, ry = ("xradius", "yradius") if self.v4 else ("xwidth", "ywidth")
+        ps = [f'"float {rx}" [ {fmt(f.radius[0])} ]', f'"float {ry}" [ {fmt(f.radius[1])} ]']
+        if kind == "gaussian":
+            ps.append(f'"float sigma" [ {fmt(f.sigma)} ]' if self.v4 else f'"float alpha" [ {fmt(1 / (2 * f.sigma ** 2))} ]')
+        elif kind == "mitchell":
+            ps += [f'"float B" [ {fmt(f.b)} ]', f'"float C" [ {fmt(f.c)} ]']
+        elif kind == "sinc":
+            ps.append(f'"float tau" [ {fmt(f.tau)} ]')
+        self.directive("PixelFilter", kind, ps)
+
+    def sampler(self) -> None:
+        s = self.scene.options.sampler
+        kind = s.kind
+        if self.v4:
+            names = {"maxmindist": "pmj02bn"}
+            kind = names.get(kind, kind)
+        else:
+            names = {"independent": "random", "paddedsobol": "lowdiscrepancy", "zsobol": "sobol", "pmj02bn": "maxmindist"}
+            if kind in ("zsobol", "pmj02bn"):
+                self.note("approximated", f"sampler '{kind}' is pbrt-v4 only; written as {names[kind]}", "note")
+            kind = names.get(kind, kind)
+        if kind == "maxmindist" and s.params.get("pbrt-v3:maxmindist") is None and not self.v4:
+            kind = "maxmindist"
+        ps = []
+        if kind == "stratified":
+            xs = s.params.get("stratified:xsamples")
+            ys = s.params.get("stratified:ysamples")
+            if xs is None or ys is None or xs * ys != s.spp:
+                xs = max(1, int(round(math.sqrt(s.spp))))
+                ys = max(1, int(math.ceil(s.spp / xs)))
+            ps += [f'"integer xsamples" [ {xs} ]', f'"integer ysamples" [ {ys} ]']
+            if not s.jitter:
+                ps.append(f'"bool jitter" {fmt_bool(False, self.v4)}')
+        else:
+            ps.append(f'"integer pixelsamples" [ {s.spp} ]')
+        if self.v4 and s.seed is not None:
+            ps.append(f'"integer seed" [ {s.seed} ]')
+        if self.v4 and "pbrt-v4:randomization" in s.params and kind in ("sobol", "paddedsobol", "zsobol", "halton"):
+            ps.append(f'"string randomization" "{s.params["pbrt-v4:randomization"]}"')
+        if not self.v4 and "pbrt-v3:dimensions" in s.params:
+            ps.append(f'"integer dimensions" [ {s.params["pbrt-v3:dimensions"]} ]')
+        self.directive("Sampler", kind, ps)
+
+    def integrator(self) -> None:
+        i = self.scene.options.integrator
+        kind = i.kind
+        ps = [f'"integer maxdepth" [ {i.max_depth} ]']
+        v3_kinds = {"path", "volpath", "bdpt", "mlt", "sppm", "whitted", "ao"}
+        v4_kinds = {"path", "volpath", "bdpt", "mlt", "sppm", "ambientocclusion", "lightpath", "randomwalk",
+                    "simplepath", "simplevolpath"}
+        if kind == "direct":
+            if self.v4:
+                kind, ps = "path", ['"integer maxdepth" [ 1 ]']
+                self.note("approximated", "direct lighting written as pbrt-v4 path with maxdepth 1 (as pbrt's --upgrade does)", "note")
+            else:
+                kind = "directlighting"
+                strat = i.params.get("pbrt-v3:strategy")
+                if strat:
+                    ps.append(f'"string strategy" "{strat}"')
+        elif self.v4 and kind not in v4_kinds:
+            self.note("approximated", f"integrator '{kind}' is not in pbrt-v4; volpath written")
+            kind = "volpath"
+        elif not self.v4 and kind not in v3_kinds:
+            alt = {"ambientocclusion": "ao", "simplepath": "path", "simplevolpath": "volpath"}.get(kind, "path")
+            self.note("approximated", f"integrator '{kind}' is not in pbrt-v3; {alt} written")
+            kind = alt
+        for k, v in i.params.items():
+            if not k.startswith("pbrt:"):
+                continue
+            if self.same_version:
+                ps.append(_raw_param(k[5:], v))
+            else:
+                self.note("dropped", f"integrator parameter {k[5:]} of {self.scene.source_format} not carried to {self.version}", "note")
+        self.directive("Integrator", kind, ps)
+
+    # ------------------------------------------------------------------ media
+
+    def medium(self, name: str, m: MD.Medium, in_world: bool = True) -> None:
+        ps = []
+        if isinstance(m, MD.HomogeneousMedium):
+            mtype = "homogeneous"
+        elif isinstance(m, MD.GridMedium):
+            mtype = "uniformgrid" if self.v4 else "heterogeneous"
+            if m.density is None:
+                self.note("dropped", f"medium '{name}': grid read from '{m.filename}' cannot be written inline yet")
+                mtype = "homogeneous"
+            else:
+                d = np.asarray(m.density)
+                nz, ny, nx = d.shape
+                pt = "point3" if self.v4 else "point"
+                ps += [f'"integer nx" [ {nx} ]', f'"integer ny" [ {ny} ]', f'"integer nz" [ {nz} ]',
+                       f'"float density" [ {fmt_array(d)} ]', f'"{pt} p0" [ {fmt_list(m.p0)} ]',
+                       f'"{pt} p1" [ {fmt_list(m.p1)} ]']
+        elif isinstance(m, MD.UnknownMedium) and m.source_format == self.version:
+            mtype = m.type
+            ps += [_raw_param(k, v) for k, v in m.params.items()]
+        else:
+            self.note("approximated", f"medium '{name}' of unknown type written as homogeneous")
+            mtype = "homogeneous"
+        if m.preset:
+            ps.append(f'"string preset" "{m.preset}"')
+        else:
+            ps += [self.spectrum("sigma_a", m.sigma_a)[0], self.spectrum("sigma_s", m.sigma_s)[0]]
+        if m.scale != 1.0:
+            ps.append(f'"float scale" [ {fmt(m.scale)} ]')
+        if m.g:
+            ps.append(f'"float g" [ {fmt(m.g)} ]')
+        if not _is_zero(m.emission):
+            if self.v4:
+                ps.append(self.spectrum("Le", m.emission, light=True)[0])
+                if m.emission_scale != 1.0:
+                    ps.append(f'"float Lescale" [ {fmt(m.emission_scale)} ]')
+            else:
+                self.note("dropped", f"medium '{name}': pbrt-v3 media do not emit")
+        if in_world:
+            self.emit("AttributeBegin")
+        if not is_identity(m.transform) or not in_world:
+            self.emit(f"Transform [ {fmt_list(to_pbrt_matrix(m.transform))} ]", 1 if in_world else 0)
+        self.emit(f'MakeNamedMedium "{name}"', 1 if in_world else 0)
+        for p in [f'"string type" "{mtype}"'] + ps:
+            self.emit(p, 2 if in_world else 1)
+        if in_world:
+            self.emit("AttributeEnd")
+
+    # ------------------------------------------------------------------ scene
+
+    def run(self) -> str:
+        sc = self.scene
+        self.emit(f"# Converted by sceneport from {sc.source_format or 'the canonical model'} to {self.version}")
+        self.options()
+        self.emit("")
+        self.emit("WorldBegin")
+        if sc.options.camera.medium:
+            self.emit('MediumInterface "" ""')
+        self.emit("")
+        for t in sc.textures.values():
+            self.texture(t)
+        refs = self.material_refs()
+        for name in _material_order(sc):
+            m = sc.materials[name]
+            if isinstance(m, M.TwoSided):
+                continue
+            mtype, ps = self.material(m, refs)
+            self.emit(f'MakeNamedMaterial "{name}"')
+            self.emit(f'"string type" "{mtype}"', 1)
+            for p in ps:
+                self.emit(p, 1)
+        if not sc.options.camera.medium:
+            for name, med in sc.media.items():
+                self.medium(name, med)
+        self.emit("")
+        for light in sc.lights:
+            self.light(light)
+        for g in sc.groups.values():
+            self.emit(f'ObjectBegin "{g.name}"')
+            for s in g.shapes:
+                if s.emission is not None:
+                    self.note("dropped", f"object '{g.name}': pbrt does not support area lights in instances")
+                    s = _without_emission(s)
+                self.shape(s, refs, 1)
+            self.emit("ObjectEnd")
+        for s in sc.shapes:
+            self.shape(s, refs, 0)
+        for inst in sc.instances:
+            self.emit("AttributeBegin")
+            self.transform(inst.transform, inst.transform_end, lambda line: self.emit(line, 1))
+            self.emit(f'ObjectInstance "{inst.group}"', 1)
+            self.emit("AttributeEnd")
+        if not self.v4:
+            self.emit("WorldEnd")
+        return "\n".join(self.lines) + "\n"
+
+    def material_refs(self) -> dict[str, str]:
+        """Two-sided wrappers resolve to what they wrap: pbrt shades both sides."""
+        refs = {}
+        for name, m in self.scene.materials.items():
+            target = name
+            seen = set()
+            while isinstance(self.scene.materials.get(target), M.TwoSided) and target not in seen:
+                seen.add(target)
+                tw = self.scene.materials[target]
+                if tw.back is not None and tw.back != tw.front:
+                    self.note("approximated", f"material '{target}': a different back side is not possible in pbrt; "
+                              "the front is used for both")
+                target = tw.front
+            if self.scene.materials.get(target) is not None and self.scene.materials[target].one_sided:
+                self.note("approximated", f"material '{target}' is one-sided in the source; pbrt shades both sides", "note")
+            refs[name] = target
+        return refs
+
+
+def _material_order(scene: Scene) -> list[str]:
+    """Materials in an order where a mix comes after what it mixes."""
+    order, seen = [], set()
+
+    def visit(name, stack=()):
+        if name in seen or name not in scene.materials:
+            return
+        if name in stack:
+            raise SceneError(f"material '{name}' refers to itself through mix/twosided")
+        m = scene.materials[name]
+        for dep in (m.materials if isinstance(m, M.Mix) else (m.front, m.back) if isinstance(m, M.TwoSided) else ()):
+            if dep:
+                visit(dep, stack + (name,))
+        seen.add(name)
+        order.append(name)
+
+    for n in scene.materials:
+        visit(n)
+    return order
+
+
+def _without_emission(s: S.Shape) -> S.Shape:
+    import copy
+    s2 = copy.copy(s)
+    s2.emission = None
+    return s2
+
+
+def primitive_mesh(s: S.Shape) -> S.MeshData:
+    """Rectangle and cube as triangle meshes (Mitsuba's definitions)."""
+    if isinstance(s, S.Rectangle):
+        p = np.array([[-1, -1, 0], [1, -1, 0], [1, 1, 0], [-1, 1, 0]], dtype=np.float64)
+        return S.MeshData(p, np.array([[0, 1, 2], [0, 2, 3]]), np.tile([0.0, 0.0, 1.0], (4, 1)),
+                          np.array([[0, 0], [1, 0], [1, 1], [0, 1]], dtype=np.float64))
+    pos, idx, nrm, uv = [], [], [], []
+    for axis in range(3):
+        for sign in (-1.0, 1.0):
+            n = np.zeros(3)
+            n[axis] = sign
+            u = np.zeros(3)
+            u[(axis + 1) % 3] = 1.0
+            v = np.cross(n, u)
+            base = len(pos)
+            for a, b in ((-1, -1), (1, -1), (1, 1), (-1, 1)):
+                pos.append(n + a * u + b * v)
+                nrm.append(n)
+                uv.append(((a + 1) / 2, (b + 1) / 2))
+            idx += [[base, base + 1, base + 2], [base, base + 2, base + 3]]
+    return S.MeshData(np.array(pos), np.array(idx), np.array(nrm), np.array(uv))
+
+
+def named_to_rgb(name: str):
+    if name.startswith("metal-"):
+        _, metal, part = name.split("-")
+        data = METAL_RGB.get(metal)
+        if data:
+            return data[0] if part == "eta" else data[1]
+    if name in GLASS_ETA:
+        e = GLASS_ETA[name]
+        return (e, e, e)
+    if name.startswith("stdillum-"):
+        return (1.0, 1.0, 1.0)
+    return None
+
+
+def _bb_factor(bb: Blackbody, want: str) -> float:
+    """Scale to turn `bb` as normalised into the `want` normalisation."""
+    if bb.normalization == want:
+        return 1.0
+    ratio = blackbody_peak_over_luminance(bb.kelvin)  # luminance of a peak-1 blackbody
+    if bb.normalization == "peak" and want == "luminance":
+        return ratio
+    if bb.normalization == "luminance" and want == "peak":
+        return 1.0 / ratio
+    return 1.0
+
+
+def _reflectance_to_eta_k(r):
+    """eta = 1 and k = 2 sqrt(r)/sqrt(1-r): the complex IOR with normal
+    reflectance r (what pbrt-v4's conductor does with ``reflectance``)."""
+    def one(x):
+        x = min(max(float(x), 0.0), 0.9999)
+        return 2 * math.sqrt(x) / math.sqrt(1 - x)
+    if isinstance(r, (int, float)):
+        return 1.0, one(r)
+    if isinstance(r, RGB):
+        return RGB(1, 1, 1), RGB(one(r.r), one(r.g), one(r.b))
+    return None
+
+
+def _is_one(v) -> bool:
+    return (isinstance(v, (int, float)) and v == 1.0) or (isinstance(v, RGB) and v == RGB(1, 1, 1))
+
+
+def _is_zero(v) -> bool:
+    return (isinstance(v, (int, float)) and v == 0.0) or (isinstance(v, RGB) and v == RGB(0, 0, 0))
+
+
+def _num(v, default=0.5) -> float:
+    return float(v) if isinstance(v, (int, float)) else default
+
+
+def _mul_rgb(a, b):
+    if isinstance(a, (int, float)):
+        a = RGB(a, a, a)
+    return RGB(a.r * b.r, a.g * b.g, a.b * b.b)
+
+
+def _mean_in_visible(s: SampledSpectrum) -> float:
+    pairs = [(w, v) for w, v in zip(s.wavelengths, s.values) if 400 <= w <= 700]
+    return sum(v for _, v in pairs) / len(pairs) if pairs else s.values[len(s.values) // 2]
+
+
+def _unknown_colour(m: M.Unknown):
+    for key, val in m.params.items():
+        t, _, name = key.partition(" ")
+        if name in ("Kd", "reflectance", "color", "diffuse_reflectance", "kd", "base_color") and t in ("rgb", "color"):
+            return RGB(*val[:3])
+    return 0.5
+
+
+def _raw_param(key: str, values) -> str:
+    """A parameter kept in the source vocabulary: key is "type name"."""
+    t = key.split()[0]
+    if t in ("string", "texture") or (t == "spectrum" and values and isinstance(values[0], str)):
+        return f'"{key}" [ {" ".join(chr(34) + str(v) + chr(34) for v in values)} ]'
+    if t == "bool":
+        return f'"{key}" [ {" ".join("true" if v else "false" for v in values)} ]'
+    if t == "integer":
+        return f'"{key}" [ {" ".join(str(int(v)) for v in values)} ]'
+    return f'"{key}" [ {fmt_list(values)} ]'
+
+
+def write(scene: Scene, out: Output, version: str, diagnostics: Diagnostics, main_name: str = "scene.pbrt") -> str:
+    """Write `scene` as `main_name` into `out`; returns the main file's name."""
+    w = _Writer(scene, out, version, diagnostics, main_name)
+    text = w.run()
+    out.write_text(main_name, text)
+    return main_name

@@ -1,0 +1,53 @@
+"""Participating media.
+
+Coefficients are per unit of scene length, multiplied by `scale`
+(pbrt ``scale``, Mitsuba ``scale``). The phase function is Henyey-Greenstein
+with asymmetry `g` (0 is isotropic). A `preset` names a measured medium
+(pbrt's ``GetMediumScatteringProperties`` names) in place of the coefficients.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from .spectra import Spectrum
+
+
+@dataclass
+class Medium:
+    name: str = ""
+    transform: np.ndarray = field(default_factory=lambda: np.eye(4))  # medium-to-world
+    sigma_a: Spectrum = 1.0
+    sigma_s: Spectrum = 1.0
+    scale: float = 1.0
+    g: float = 0.0
+    emission: Spectrum = 0.0  # Le
+    emission_scale: float = 1.0
+    preset: str | None = None
+
+
+@dataclass
+class HomogeneousMedium(Medium):
+    pass
+
+
+@dataclass
+class GridMedium(Medium):
+    """Density on a regular grid spanning the box `p0`-`p1` of medium space;
+    `density` is (nz, ny, nx) with x varying fastest in memory, as pbrt
+    writes it; the coefficients are multiplied by it."""
+
+    density: Any = None
+    p0: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    p1: tuple[float, float, float] = (1.0, 1.0, 1.0)
+    filename: str | None = None  # a volume file (Mitsuba .vol, OpenVDB)
+
+
+@dataclass
+class UnknownMedium(Medium):
+    type: str = ""
+    source_format: str = ""
+    params: dict = field(default_factory=dict)

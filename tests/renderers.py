@@ -1,0 +1,239 @@
+"""Helpers for tests that render with real renderers (a plain module, not a test file).
+
+rs_pbrt (``cargo install rs_pbrt``, a Rust port of pbrt-v3; facts checked with 0.9.12,
+see docs/rs_pbrt-notes.md):
+
+- CLI: ``rs_pbrt [-t THREADS] [-s SPP] [-i INTEGRATOR] [--cropx0 ..] -p SCENE``.
+- It always writes ``pbrt.png`` into the *current working directory* (Film "filename"
+  is ignored), an 8-bit sRGB-encoded PNG clamped to [0, 1].
+- It resolves Include, plymesh and imagemap paths against the directory of ``-p``
+  only when ``-p`` is a *relative* path; with an absolute path, plymesh panics
+  ("No search directory for plymesh") and textures resolve against the cwd.
+  So we run with ``cwd=workdir`` and pass the scene as a path relative to workdir.
+  (Exception: ``"spectrum X" "file.spd"`` files are opened relative to the cwd.)
+- ``-s`` only overrides an explicit ``"integer pixelsamples"`` of the Sampler, and
+  never works with ``stratified``: use :func:`shrink_pbrt_scene` to set the count.
+- It has no seed: the same scene gives the same image on every run and with any
+  thread count. See :func:`noise_floor` for a noise estimate.
+- It silently drops what it cannot parse (unquoted bools, inline spectra, ``point3``
+  ...), printing at most a line on *stdout*; :func:`rs_pbrt_ignored` lists those lines.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import shutil
+import subprocess
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+import pytest
+from PIL import Image
+
+_CARGO_BIN = Path.home() / ".cargo" / "bin" / "rs_pbrt"
+RS_PBRT: str | None = shutil.which("rs_pbrt") or (str(_CARGO_BIN) if _CARGO_BIN.exists() else None)
+
+
+def require_rs_pbrt() -> str:
+    """Return the rs_pbrt path, or skip the calling test when it is not installed."""
+    if RS_PBRT is None:
+        pytest.skip("rs_pbrt not installed: cargo install rs_pbrt")
+    return RS_PBRT
+
+
+def srgb_to_linear(c: np.ndarray) -> np.ndarray:
+    """The sRGB decoding curve (IEC 61966-2-1), the inverse of rs_pbrt's gamma_correct."""
+    c = np.asarray(c, dtype=np.float32)
+    return np.where(c <= 0.04045, c / 12.92, ((c + 0.055) / 1.055) ** 2.4).astype(np.float32)
+
+
+def read_png_linear(path: Path) -> np.ndarray:
+    """Read an 8-bit sRGB PNG as linear float32 (h, w, 3) in [0, 1]."""
+    with Image.open(path) as im:
+        a = np.asarray(im.convert("RGB"), dtype=np.float32) / 255.0
+    return srgb_to_linear(a)
+
+
+# rs_pbrt prints what it skips on stdout: "< line" (a statement it could not parse),
+# "> line" (a directive it parsed but does not implement, e.g. CoordinateSystem),
+# "Identity \"\"" (Identity is ignored), "TODO: ..." (unimplemented shape/texture/material),
+# "WARNING: ...", "... unknown." and "Couldn't find ...".
+_IGNORED = re.compile(r'^(< |> |TODO|WARNING|Identity |Couldn\'t find|ERROR)|unknown\.$')
+
+
+def rs_pbrt_ignored(log: str) -> list[str]:
+    """Lines of an rs_pbrt stdout log that report something ignored or unsupported."""
+    return [ln for ln in log.splitlines() if _IGNORED.search(ln.strip())]
+
+
+def _log_tail(text: str, n: int = 40) -> str:
+    lines = [ln.rsplit("\r", 1)[-1] for ln in text.splitlines()]  # drop progress-bar redraws
+    return "\n".join([ln for ln in lines if ln.strip()][-n:])
+
+
+def render_rs_pbrt(
+    scene_path: Path,
+    workdir: Path,
+    timeout: float = 300,
+    threads: int = 2,
+    integrator: str | None = None,
+    strict: bool = False,
+) -> np.ndarray:
+    """Render a pbrt-v3 scene with rs_pbrt; return linear float32 (h, w, 3) in [0, 1].
+
+    rs_pbrt runs with ``cwd=workdir`` (where it writes ``pbrt.png``) and ``-p`` the scene
+    path relative to workdir, so relative paths in the scene resolve against the scene's
+    folder and nothing is written next to the scene. The 8-bit PNG is decoded to linear
+    with the sRGB curve; values are clamped to 1 by rs_pbrt, so keep test scenes below
+    saturation. The full stdout/stderr are kept in ``workdir/rs_pbrt.log``.
+
+    ``integrator`` passes ``-i`` (ao, directlighting, whitted, path, bdpt, mlt, sppm,
+    volpath). With ``strict=True``, any line of :func:`rs_pbrt_ignored` is a failure.
+    Raises AssertionError with rs_pbrt's output when it fails or writes no image
+    (e.g. a scene without WorldEnd renders nothing and still exits 0).
+    """
+    exe = require_rs_pbrt()
+    workdir = Path(workdir)
+    workdir.mkdir(parents=True, exist_ok=True)
+    scene_path = Path(scene_path).resolve()
+    rel = os.path.relpath(scene_path, workdir.resolve())
+    out_png = workdir / "pbrt.png"
+    out_png.unlink(missing_ok=True)
+    cmd = [exe, "-t", str(threads)] + (["-i", integrator] if integrator else []) + ["-p", rel]
+    env = dict(os.environ, RUST_BACKTRACE="0")
+    try:
+        p = subprocess.run(cmd, cwd=workdir, capture_output=True, text=True,
+                           timeout=timeout, env=env)
+    except subprocess.TimeoutExpired as e:
+        raise AssertionError(f"rs_pbrt timed out after {timeout}s on {scene_path}") from e
+    (workdir / "rs_pbrt.log").write_text(f"$ {' '.join(cmd)}\n{p.stdout}\n--- stderr ---\n{p.stderr}")
+    report = (f"rs_pbrt failed on {scene_path} (exit {p.returncode})\n"
+              f"--- stderr ---\n{p.stderr.strip()[-4000:]}\n--- stdout (tail) ---\n{_log_tail(p.stdout)}")
+    if p.returncode != 0:
+        raise AssertionError(report)
+    if not out_png.exists():
+        raise AssertionError("rs_pbrt wrote no pbrt.png (missing WorldEnd?)\n" + report)
+    ignored = rs_pbrt_ignored(p.stdout)
+    if strict and ignored:
+        raise AssertionError(f"rs_pbrt ignored parts of {scene_path}:\n" + "\n".join(ignored))
+    return read_png_linear(out_png)
+
+
+# ---------------------------------------------------------------- scene preparation
+
+_DIRECTIVE = r"(?=^[ \t]*[A-Z][A-Za-z]+\b|\Z)"  # the start of the next directive line
+
+
+def _statement(text: str, name: str) -> re.Match | None:
+    return re.search(rf"^[ \t]*{name}\b.*?{_DIRECTIVE}", text, re.M | re.S)
+
+
+def _uncomment(stmt: str) -> str:
+    return re.sub(r"#[^\n]*", "", stmt)
+
+
+def _int_param(stmt: str, name: str) -> int | None:
+    m = re.search(rf'"integer\s+{name}"\s*\[?\s*(-?\d+)', stmt)
+    return int(m.group(1)) if m else None
+
+
+def _drop_param(stmt: str, name: str) -> str:
+    return re.sub(rf'"\w+\s+{name}"\s*(\[[^\]]*\]|"[^"]*"|[-+.\deE]+)', "", stmt)
+
+
+def set_film_and_sampler(text: str, width: int = 48, spp: int = 16, sampler: str | None = None) -> str:
+    """Rewrite a pbrt-v3 scene's Film to ``width`` pixels wide (same aspect ratio) and its
+    Sampler to ``spp`` samples (optionally another sampler type). Missing Film or Sampler
+    statements are added before WorldBegin (rs_pbrt defaults: 1280x720, halton 16 spp).
+    Every new statement is on a line of its own, as rs_pbrt requires."""
+    world = re.search(r"^[ \t]*WorldBegin\b", text, re.M)
+    assert world, "no WorldBegin"
+    head, rest = text[: world.start()], text[world.start():]
+
+    film = _statement(head, "Film")
+    xres, yres = 1280, 720
+    film_params = _uncomment(film.group(0)) if film else ""
+    if film:
+        xres = _int_param(film_params, "xresolution") or xres
+        yres = _int_param(film_params, "yresolution") or yres
+    height = max(1, round(width * yres / xres))
+    new_film = f'Film "image" "integer xresolution" [{width}] "integer yresolution" [{height}]'
+    if film:
+        kept = _drop_param(_drop_param(film_params, "xresolution"), "yresolution")
+        kept = re.sub(r'^[ \t]*Film\s+"[^"]*"', "", kept.strip()).strip()
+        head = head[: film.start()] + new_film + (" " + " ".join(kept.split()) if kept else "") \
+            + "\n" + head[film.end():]
+    else:
+        head += new_film + "\n"
+
+    samp = _statement(head, "Sampler")
+    name = sampler or (re.match(r'[ \t]*Sampler\s+"([^"]+)"', samp.group(0)).group(1) if samp else "halton")
+    if name == "stratified":  # stratified ignores pixelsamples and -s
+        n = max(1, round(spp ** 0.5))
+        new_samp = f'Sampler "stratified" "integer xsamples" [{n}] "integer ysamples" [{n}]'
+    else:
+        new_samp = f'Sampler "{name}" "integer pixelsamples" [{spp}]'
+    if samp:
+        head = head[: samp.start()] + new_samp + "\n" + head[samp.end():]
+    else:
+        head += new_samp + "\n"
+    return head + rest
+
+
+def shrink_pbrt_scene(src_dir: Path, entry: str, dst_dir: Path, width: int = 48, spp: int = 16,
+                      sampler: str | None = None) -> Path:
+    """Copy a scene folder to ``dst_dir`` and rewrite its entry file with
+    :func:`set_film_and_sampler`. Returns the path of the rewritten entry file."""
+    dst_dir = Path(dst_dir)
+    shutil.copytree(src_dir, dst_dir, dirs_exist_ok=True)
+    scene = dst_dir / entry
+    scene.write_text(set_film_and_sampler(scene.read_text(), width, spp, sampler))
+    return scene
+
+
+# ---------------------------------------------------------------- image comparison
+
+def mean_rgb(a: np.ndarray) -> np.ndarray:
+    """Mean of each channel, shape (3,)."""
+    return np.asarray(a, dtype=np.float64).reshape(-1, a.shape[-1]).mean(axis=0)
+
+
+def mean_abs_diff(a: np.ndarray, b: np.ndarray) -> float:
+    """Mean absolute difference over all pixels and channels."""
+    assert a.shape == b.shape, f"shape mismatch {a.shape} vs {b.shape}"
+    return float(np.mean(np.abs(np.asarray(a, np.float64) - np.asarray(b, np.float64))))
+
+
+def relmse(a: np.ndarray, b: np.ndarray, eps: float = 1e-2) -> float:
+    """Relative MSE: mean of (a - b)^2 / (b^2 + eps), with b the reference."""
+    assert a.shape == b.shape, f"shape mismatch {a.shape} vs {b.shape}"
+    a = np.asarray(a, np.float64)
+    b = np.asarray(b, np.float64)
+    return float(np.mean((a - b) ** 2 / (b * b + eps)))
+
+
+def noise_floor(render_fn: Callable[[str], np.ndarray],
+                metric: Callable[[np.ndarray, np.ndarray], float] = mean_abs_diff,
+                samplers: tuple[str, str] = ("halton", "sobol")) -> float:
+    """The metric between two renders of the *same* scene that differ only in noise.
+
+    rs_pbrt has no seed (every run gives the same image), so two independent
+    estimates come from two different unbiased samplers at the same spp:
+    ``render_fn(sampler_name)`` must render the scene with that sampler (e.g. via
+    ``shrink_pbrt_scene(..., sampler=name)`` and :func:`render_rs_pbrt`). Their
+    difference is pure Monte Carlo noise: no bias, no shift of the image (a shifted
+    camera would add edge differences; N vs 4N spp of one sampler shares the first N
+    samples, so it understates the noise). Measured on a diffuse scene at 16 spp,
+    halton-vs-sobol is 1.0-1.5x the halton-vs-converged-reference difference, so a
+    bound of ``k * noise_floor`` with k about 2-3 is justified by the noise.
+    A candidate-vs-reference comparison must use the same spp and resolution.
+
+    Avoid ``stratified`` and ``random`` as the second sampler only if the scene
+    makes them different (they are unbiased too). A stronger, spp-independent check:
+    a real mismatch stays when spp goes from N to 4N, while noise halves.
+    """
+    a = render_fn(samplers[0])
+    b = render_fn(samplers[1])
+    return metric(a, b)
