@@ -15,8 +15,9 @@ see docs/rs_pbrt-notes.md):
   never works with ``stratified``: use :func:`shrink_pbrt_scene` to set the count.
 - It has no seed: the same scene gives the same image on every run and with any
   thread count. See :func:`noise_floor` for a noise estimate.
-- It silently drops what it cannot parse (unquoted bools, inline spectra, ``point3``
-  ...), printing at most a line on *stdout*; :func:`rs_pbrt_ignored` lists those lines.
+- It silently drops what it cannot parse (unquoted bools, inline spectra, ``point3``,
+  two directives on one line ...), printing at most a line on *stdout*:
+  :func:`rs_pbrt_unsupported` checks a scene file, :func:`rs_pbrt_ignored` a log.
 """
 
 from __future__ import annotations
@@ -68,6 +69,48 @@ def rs_pbrt_ignored(log: str) -> list[str]:
     return [ln for ln in log.splitlines() if _IGNORED.search(ln.strip())]
 
 
+_DIRECTIVES = set(
+    "AttributeBegin AttributeEnd ActiveTransform AreaLightSource Accelerator ConcatTransform "
+    "CoordinateSystem CoordSysTransform Camera Film Integrator Include Identity LightSource "
+    "LookAt MakeNamedMaterial MakeNamedMedium Material MediumInterface NamedMaterial "
+    "ObjectBegin ObjectEnd ObjectInstance PixelFilter ReverseOrientation Rotate Shape Sampler "
+    "Scale TransformBegin TransformEnd Transform Translate TransformTimes Texture WorldBegin "
+    "WorldEnd".split())
+_LINT = [  # (regex on the comment-free line, what rs_pbrt 0.9.12 does with it)
+    (r'"bool\s+\w+"\s*\[?\s*(true|false)\b', "unquoted bool: it and all later parameters are dropped"),
+    (r'"spectrum\s+\w+"\s*\[', "inline spectrum: it and all later parameters are dropped"),
+    (r'"(point3|normal3|vector3|xyz)\s', "unknown parameter type: dropped (a point3 P panics)"),
+    (r'^\s*(Identity|CoordinateSystem|TransformTimes)\b', "directive ignored"),
+    (r'^\s*(ObjectInstance|ActiveTransform)\b', "instanced/animated shapes are invisible to camera rays"),
+    (r'"(\.\./){3}', "more than two leading ../ in a file name: not parsed"),
+]
+
+
+def rs_pbrt_unsupported(text: str) -> list[str]:
+    """Lines of a pbrt-v3 scene that rs_pbrt 0.9.12 drops *without a word* in its log
+    (see docs/rs_pbrt-notes.md). Not exhaustive: e.g. ReverseOrientation on non-triangle
+    shapes is ignored too and is not detected here."""
+    found = []
+    in_header = True
+    for no, line in enumerate(text.splitlines(), 1):
+        code = line.split("#", 1)[0]
+        in_header = in_header and not re.match(r"\s*WorldBegin\b", code)
+        words = [w for w in re.findall(r"\b[A-Z][A-Za-z]+\b", re.sub(r'"[^"]*"', '""', code))
+                 if w in _DIRECTIVES]
+        if len(words) > 1:
+            found.append(f"{no}: several directives on one line: the line is dropped: {line.strip()[:80]}")
+        first = re.match(r"\s*([A-Z][A-Za-z]*)\b", code)
+        if first and first.group(1) not in _DIRECTIVES:
+            found.append(f"{no}: unknown directive {first.group(1)}: it is glued to the previous "
+                         "statement, which is then dropped")
+        if in_header and re.match(r"\s*MediumInterface\b", code):
+            found.append(f"{no}: the camera medium (MediumInterface before Camera) is ignored")
+        found += [f"{no}: {why}: {line.strip()[:80]}" for rx, why in _LINT if re.search(rx, code)]
+    if text and not text.endswith("\n"):
+        found.append("no newline at the end of the file: rs_pbrt fails to parse it")
+    return found
+
+
 def _log_tail(text: str, n: int = 40) -> str:
     lines = [ln.rsplit("\r", 1)[-1] for ln in text.splitlines()]  # drop progress-bar redraws
     return "\n".join([ln for ln in lines if ln.strip()][-n:])
@@ -90,7 +133,8 @@ def render_rs_pbrt(
     saturation. The full stdout/stderr are kept in ``workdir/rs_pbrt.log``.
 
     ``integrator`` passes ``-i`` (ao, directlighting, whitted, path, bdpt, mlt, sppm,
-    volpath). With ``strict=True``, any line of :func:`rs_pbrt_ignored` is a failure.
+    volpath). With ``strict=True``, anything :func:`rs_pbrt_unsupported` finds in the scene
+    file or :func:`rs_pbrt_ignored` finds in the log is a failure.
     Raises AssertionError with rs_pbrt's output when it fails or writes no image
     (e.g. a scene without WorldEnd renders nothing and still exits 0).
     """
@@ -115,8 +159,7 @@ def render_rs_pbrt(
         raise AssertionError(report)
     if not out_png.exists():
         raise AssertionError("rs_pbrt wrote no pbrt.png (missing WorldEnd?)\n" + report)
-    ignored = rs_pbrt_ignored(p.stdout)
-    if strict and ignored:
+    if strict and (ignored := rs_pbrt_unsupported(scene_path.read_text()) + rs_pbrt_ignored(p.stdout)):
         raise AssertionError(f"rs_pbrt ignored parts of {scene_path}:\n" + "\n".join(ignored))
     return read_png_linear(out_png)
 
@@ -216,23 +259,30 @@ def relmse(a: np.ndarray, b: np.ndarray, eps: float = 1e-2) -> float:
 
 def noise_floor(render_fn: Callable[[str], np.ndarray],
                 metric: Callable[[np.ndarray, np.ndarray], float] = mean_abs_diff,
-                samplers: tuple[str, str] = ("halton", "sobol")) -> float:
-    """The metric between two renders of the *same* scene that differ only in noise.
+                samplers: tuple[str, str] = ("halton", "random")) -> float:
+    """The metric between two renders of the same scene that differ only by noise.
 
-    rs_pbrt has no seed (every run gives the same image), so two independent
-    estimates come from two different unbiased samplers at the same spp:
-    ``render_fn(sampler_name)`` must render the scene with that sampler (e.g. via
-    ``shrink_pbrt_scene(..., sampler=name)`` and :func:`render_rs_pbrt`). Their
-    difference is pure Monte Carlo noise: no bias, no shift of the image (a shifted
-    camera would add edge differences; N vs 4N spp of one sampler shares the first N
-    samples, so it understates the noise). Measured on a diffuse scene at 16 spp,
-    halton-vs-sobol is 1.0-1.5x the halton-vs-converged-reference difference, so a
-    bound of ``k * noise_floor`` with k about 2-3 is justified by the noise.
-    A candidate-vs-reference comparison must use the same spp and resolution.
+    ``render_fn(sampler_name)`` renders the scene (same resolution and spp) with that
+    rs_pbrt sampler, e.g. ``render_rs_pbrt(shrink_pbrt_scene(src, entry, dst / name,
+    48, 16, sampler=name), dst / name / "work")``.
 
-    Avoid ``stratified`` and ``random`` as the second sampler only if the scene
-    makes them different (they are unbiased too). A stronger, spp-independent check:
-    a real mismatch stays when spp goes from N to 4N, while noise halves.
+    Why two samplers: rs_pbrt has no seed, so re-running gives the same image. Two
+    unbiased samplers give two independent estimates of the same image, and their
+    difference is noise only (a camera shifted by a pixel would add edge differences
+    that are not noise). ``random`` is used as the second one because its errors are
+    independent of the low-discrepancy samplers'; halton vs sobol can share structure
+    (measured: halton-vs-sobol fell to 0.74x a render's own error in mean_abs_diff and
+    0.38x in relmse, N vs 4N spp of one sampler to 0.46x and 0.14x: both understate it).
+
+    Measured on cornell-box, veach-mis and killeroo-simple (48 px, 16 and 64 spp, against
+    a 2048-spp reference): this floor is 1.5-1.9x the mean_abs_diff and 1.35-3.2x the
+    relmse of a halton render against the converged image, i.e. about what two
+    independent renders at that spp differ by. So for a candidate vs reference
+    comparison at the same spp and size, ``metric <= k * noise_floor`` with k about 2
+    is a bound justified by the noise; a real mismatch shows as a metric that does not
+    fall when spp goes up 4x (noise halves in mean_abs_diff, quarters in relmse).
+    The PNG is 8-bit (one code step is 2e-3 at linear 0.1): a mean_abs_diff under
+    about 1e-3 is quantization more than noise.
     """
     a = render_fn(samplers[0])
     b = render_fn(samplers[1])

@@ -36,6 +36,7 @@ def test_same_version_round_trip_is_exact(row, tmp_path):
 EXPLAINED = [
     (r"\.specular|\.thickness|\.model", r"coateddiffuse has no specular scale|coated diffuse is written as pbrt-v3 plastic"),
     (r"options\.integrator\.(kind|max_depth)", r"direct lighting written as pbrt-v4 path|is not in pbrt-v[34]"),
+    (r"materials\[.*\]", r"written as a mix of diffuse and coateddiffuse"),
     (r"lights\[\d+\]\.falloff", r"spot falloff"),
     (r"textures\[.*\]\.filter", r"filters with EWA"),
     (r"materials\['[^']+'\]: Unknown", r"has no pbrt-v4 equivalent; written as diffuse"),

@@ -5,7 +5,6 @@ from __future__ import annotations
 import gzip
 import os
 import struct
-import subprocess
 import time
 from pathlib import Path
 
@@ -242,6 +241,33 @@ def test_ascii_records_not_one_per_line(tmp_path):
             "property float z\nelement face 3\nproperty list uchar int vertex_indices\nend_header\n")
     m = read_ply(write(tmp_path / "lines.ply", (head + body).encode()))
     np.testing.assert_array_equal(m["indices"], [(0, 1, 2), (0, 2, 3), (3, 0, 2), (1, 2, 3)])
+
+
+def test_face_element_first_and_vertex_index_name(tmp_path):
+    f = write(tmp_path / "fv.ply", ply_bytes("le", [
+        ("face", [("vertex_index", ("uchar", "int"))], [((0, 1, 2, 3),), ((1, 2, 3),)]),
+        ("vertex", [("x", "float"), ("y", "float"), ("z", "float")], POS)]))
+    m = read_ply(Path(f))
+    np.testing.assert_array_equal(m["positions"], f32(POS))
+    np.testing.assert_array_equal(m["indices"], [(0, 1, 2), (0, 2, 3), (1, 2, 3)])
+
+
+def test_results_do_not_alias_the_file(tmp_path):
+    # plain files are memory-mapped: what read_ply returns must be copies
+    rng = np.random.default_rng(0)
+    pos = rng.random((50, 3)).astype(np.float32)
+    idx = rng.integers(0, 50, (40, 3))
+    f = str(tmp_path / "alias.ply")
+    write_ply(f, pos, idx, normals=pos, uvs=pos[:, :2], face_ids=np.arange(40))
+    m = read_ply(f)
+    with open(f, "r+b") as fh:
+        fh.write(bytes(os.path.getsize(f)))
+    np.testing.assert_array_equal(m["positions"], pos)
+    np.testing.assert_array_equal(m["normals"], pos)
+    np.testing.assert_array_equal(m["uvs"], pos[:, :2])
+    np.testing.assert_array_equal(m["indices"], idx)
+    np.testing.assert_array_equal(m["face_ids"], np.arange(40))
+    assert all(a.flags.writeable and a.flags.c_contiguous for a in m.values())
 
 
 def test_empty_and_point_cloud(tmp_path):
@@ -485,6 +511,10 @@ def test_index_out_of_range(tmp_path, fmt):
         ("vertex", [("x", "float"), ("y", "float"), ("z", "float")], POS),
         ("face", [("vertex_indices", ("uchar", "int"))], [((0, 1, 2),), ((0, -1, 2),)])]))
     assert "vertex index -1 out of range in face 1" in msg
+    msg = _error(tmp_path, ply_bytes(fmt, [
+        ("vertex", [("x", "float"), ("y", "float"), ("z", "float")], POS),
+        ("face", [("vertex_indices", ("uchar", "uint"))], [((0, 1, 2),), ((0, 3_000_000_000, 2),)])]))
+    assert "vertex index 3000000000 out of range in face 1" in msg
 
 
 def test_bad_values(tmp_path):

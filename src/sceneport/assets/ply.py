@@ -51,6 +51,7 @@ from __future__ import annotations
 
 import gzip
 import math
+import mmap
 import os
 import re
 import struct
@@ -128,7 +129,7 @@ def _dtype(name: str, line: int) -> np.dtype:
 
 
 def _parse_header(data: bytes) -> _Header:
-    if not (data.startswith(b"ply") and data[3:4] in (b"\n", b"\r", b" ", b"\t")):
+    if not (data[:3] == b"ply" and data[3:4] in (b"\n", b"\r", b" ", b"\t")):
         raise _Bad("not a PLY file (it does not start with the line 'ply')", 1)
     m = _END_HEADER.search(data)
     if m is None:
@@ -213,10 +214,21 @@ def _fail(path: str, e: _Bad) -> SceneError:
     return SceneError(e.message, SourceLoc(path, e.line, 1 if e.line else 0))
 
 
-def _read_file(path: str) -> bytes:
+def _read_file(path: str):
+    """The file's bytes (decompressed): an mmap of a plain file (no copy; the
+    arrays read_ply returns never refer to it), else bytes."""
     try:
         with open(path, "rb") as f:
-            data = f.read()
+            magic = f.read(2)
+            data = None
+            if magic != b"\x1f\x8b":
+                try:
+                    data = mmap.mmap(f.fileno(), 0, access=mmap.ACCESS_READ)
+                except (OSError, ValueError):  # empty file, or a file that cannot be mapped
+                    pass
+            if data is None:
+                f.seek(0)
+                data = f.read()
     except FileNotFoundError:
         raise SceneError("PLY file not found", SourceLoc(path), code="missing-file") from None
     except OSError as e:
@@ -398,6 +410,9 @@ class _Ascii:
         one record per line, so these are the record starts to try first."""
         if self._hints is None and self.text is not None:
             b = np.frombuffer(self.text, np.uint8)
+            if b.size == 0:
+                self._hints, self.text = np.zeros(0, np.int64), None
+                return self._hints
             ws = b <= 32
             starts = np.flatnonzero(~ws & np.concatenate(([True], ws[:-1])))
             line = np.flatnonzero((b == 10) | (b == 13)).searchsorted(starts)
@@ -492,6 +507,16 @@ def _step_fns(st, props: list[_Prop]):
             off = off + st.usize(p.cdt) + c * st.usize(p.dt)
         return off + tail
 
+    if len(segs) == 1 and not st.ascii and segs[0][1].cdt.itemsize == 1 and st.limit > 0:
+        # one list with a one-byte count: the step is a table lookup
+        b0, p0 = segs[0]
+        raw = np.arange(256, dtype=np.uint8).view(p0.cdt).astype(np.int64)
+        table = b0 + 1 + tail + st.usize(p0.dt) * np.minimum(np.maximum(raw, 0), st.limit)
+        u8, last = st.u8, st.limit - 1
+
+        def step(pos: np.ndarray) -> np.ndarray:  # noqa: F811 -- same function, faster
+            return pos + table[u8[np.minimum(pos + b0 if b0 else pos, last)]]
+
     segs1 = [(before, st.usize(p.cdt), st.usize(p.dt), st.count1(p.cdt)) for before, p in segs]
     if len(segs1) == 1:
         (b0, k0, s0, c0), = segs1
@@ -561,15 +586,13 @@ def _spec_chain(step, step1, start: int, n: int, limit: int, r0: int) -> np.ndar
     max_iter = 4 * (2 * L) // max(r0, 1) + 64
     cur = starts
     cols = [cur]
-    live = cur < stop
-    for _ in range(max_iter):
-        if not live.any():
+    for it in range(max_iter):
+        if it % 16 == 0 and not (cur < stop).any():
             break
-        cur = np.where(live, step(cur), cur)
+        cur = step(cur)
         cols.append(cur)
-        live = cur < stop
-    H = np.ascontiguousarray(np.stack(cols).T)  # (K, steps + 1): increasing, then constant
-    lens = 1 + np.count_nonzero(H[:, 1:] != H[:, :-1], axis=1)
+    H = np.ascontiguousarray(np.stack(cols).T)  # (K, steps + 1), rows increasing
+    lens = np.minimum(np.count_nonzero(H < stop[:, None], axis=1) + 1, H.shape[1])
     rows = [H[j, :lens[j]] for j in range(K)]
 
     def find(q: int):
@@ -693,7 +716,19 @@ def _read_element(st, el: _Element, start: int, need: set[int]) -> tuple[dict, i
             k = int(np.flatnonzero(c < 0)[0])
             raise _Bad(f"negative list count {c[k]} in {el.name} {k} (property {p.name})")
         off += st.usize(p.cdt)
-        if i in need:
+        if i in need and not st.ascii and sum(q.is_list for q in props) == 1:
+            # the only list: its items are all the bytes but the scalars and counts
+            base, end = int(P[0]), int(P[-1])
+            keep = np.ones(end - base, bool)
+            head = off - P[:-1]  # scalars before the list and the count
+            tail = P[1:] - off - c * st.usize(p.dt)  # scalars after the list
+            for k in range(int(head[0]) if n else 0):
+                keep[P[:-1] - base + k] = False
+            for k in range(int(tail[0]) if n else 0):
+                keep[P[1:] - base - 1 - k] = False
+            raw = st.u8[base:end][keep]
+            vals[i] = _List(c, raw.view(p.dt.newbyteorder(st.endian)).astype(p.dt), None)
+        elif i in need:
             total = int(c.sum())
             first = np.cumsum(c) - c
             flat = np.repeat(off, c) + (np.arange(total, dtype=np.int64) - np.repeat(first, c)) * st.usize(p.dt)
@@ -711,6 +746,9 @@ def _triangulate(st, lst: _List, p: _Prop, nv: int, fid):
     """(indices (m, 3), face_ids (m,) or None, skipped faces)."""
     idt = np.int32 if nv <= 2**31 else np.int64
     items = _ints(st, lst.items, p.dt, "vertex index")
+    copied = p.dt.itemsize < 4 or p.dt == np.int32
+    if copied:
+        items = items.astype(idt)  # exact, and contiguous for the range check
     if items.size:
         lo, hi = items.min(), items.max()
         if lo < 0 or hi >= nv:
@@ -726,8 +764,8 @@ def _triangulate(st, lst: _List, p: _Prop, nv: int, fid):
         w = lst.width
         if w < 3:
             return np.zeros((0, 3), idt), (None if fid is None else fid[:0]), n
-        if w == 3:
-            return items.astype(idt), fid, 0
+        if w == 3:  # a copy in any case: items may be a view of the file's bytes
+            return (items if copied else items.astype(idt)), fid, 0
         tri = np.empty((n, w - 2, 3), idt)
         tri[:, :, 0] = items[:, :1]
         tri[:, :, 1] = items[:, 1:w - 1]
@@ -751,11 +789,19 @@ def _triangulate(st, lst: _List, p: _Prop, nv: int, fid):
 
 
 def _float_out(st, vals: dict, props: list[_Prop], idx: list[int]) -> np.ndarray:
-    dt = np.float32 if all(props[i].dt == np.float32 for i in idx) else np.float64
-    n = len(vals[idx[0]])
-    out = np.empty((n, len(idx)), dt)
-    for k, i in enumerate(idx):
-        out[:, k] = vals[i]
+    dt = np.dtype(np.float32 if all(props[i].dt == np.float32 for i in idx) else np.float64)
+    cols = [vals[i] for i in idx]
+    n, k = len(cols[0]), len(cols)
+    a = cols[0]
+    if (a.ndim == 1 and all(c.dtype == a.dtype and c.strides == a.strides for c in cols)
+            and all(c.__array_interface__["data"][0] - a.__array_interface__["data"][0] == j * a.itemsize
+                    for j, c in enumerate(cols))):
+        # adjacent fields of the same type (x y z of a record): one strided copy
+        return np.lib.stride_tricks.as_strided(a, (n, k), (a.strides[0], a.itemsize),
+                                               writeable=False).astype(dt)
+    out = np.empty((n, k), dt)
+    for j, c in enumerate(cols):
+        out[:, j] = c
     return out
 
 
@@ -772,6 +818,12 @@ def read_ply(path: str, info: dict | None = None) -> dict:
         raise _fail(path, e) from None
     except (ValueError, IndexError, TypeError, OverflowError, MemoryError) as e:
         raise SceneError(f"malformed PLY file ({type(e).__name__}: {e})", SourceLoc(path)) from None
+    finally:
+        if isinstance(data, mmap.mmap):
+            try:
+                data.close()
+            except BufferError:  # views still alive in a traceback: the GC closes it
+                pass
 
 
 def _read(data: bytes, info: dict | None) -> dict:

@@ -125,6 +125,7 @@ class _Reader:
         self.version = version
         self.diags = diags
         self.scene = Scene(base_dir=os.path.dirname(os.path.abspath(path)), source_format=version)
+        self._version_defaults()
         self.gs = _GState(ctm=[np.eye(4), np.eye(4)])
         self.stack: list[tuple[str, _GState, Directive]] = []
         self.named_cs: dict[str, list] = {}
@@ -135,6 +136,22 @@ class _Reader:
         self.camera_directive = None
         self.pending = {}  # render-option directives, lowered at WorldBegin
         self.spd_cache: dict[str, SampledSpectrum] = {}
+
+    def _version_defaults(self):
+        """What each version renders with when a directive is absent
+        (pbrt-v3 api.cpp RenderOptions; pbrt-v4 scene.cpp)."""
+        o = self.scene.options
+        if self.v4:
+            o.film = cam.Film(width=1280, height=720)
+            o.filter = cam.PixelFilter("gaussian", (1.5, 1.5), sigma=0.5)
+            o.sampler = cam.Sampler("zsobol", 16)
+            o.integrator = cam.Integrator("volpath", 5)
+        else:
+            o.film = cam.Film(width=640, height=480)
+            o.filter = cam.PixelFilter("box", (0.5, 0.5))
+            o.sampler = cam.Sampler("halton", 16)
+            o.integrator = cam.Integrator("path", 5)
+        o.camera = cam.Camera(fov=90.0, fov_axis="smaller")
 
     # ----------------------------------------------------------------- helpers
 
@@ -353,7 +370,8 @@ class _Reader:
         if mtype in ("interface", "", "none"):
             return M.Interface(**base)
         if mtype == "mix":
-            amount = v(ps, "amount", 0.5, "float")
+            # v3's amount is a spectrum texture (mixmat.cpp), v4's a float one.
+            amount = v(ps, "amount", 0.5, "float" if self.v4 else "spectrum")
             if self.v4:
                 names = ps.strings("materials")
                 if names is None or len(names) != 2:

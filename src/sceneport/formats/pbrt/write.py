@@ -272,7 +272,12 @@ class _Writer:
             return "translucent", ps
         if isinstance(m, M.Mix):
             a, b = (refs.get(n, n) for n in m.materials)
-            ps.append(v("amount", m.amount, kind="float")[0])
+            amount = m.amount
+            if v4 and isinstance(amount, RGB):
+                if not amount.r == amount.g == amount.b:
+                    self.note("approximated", f"material '{m.name}': pbrt-v4 mix amount is a float; the mean is used")
+                amount = (amount.r + amount.g + amount.b) / 3
+            ps.append(v("amount", amount, kind="float" if v4 else "spectrum")[0])
             if v4:
                 return "mix", ps + [f'"string materials" [ "{a}" "{b}" ]']
             return "mix", ps + [f'"string namedmaterial1" "{b}"', f'"string namedmaterial2" "{a}"']
@@ -904,9 +909,15 @@ class _Writer:
         v4_kinds = {"path", "volpath", "bdpt", "mlt", "sppm", "ambientocclusion", "lightpath", "randomwalk",
                     "simplepath", "simplevolpath"}
         if kind == "direct":
-            if self.v4:
+            if self.v4 and not _has_specular(self.scene):
                 kind, ps = "path", ['"integer maxdepth" [ 1 ]']
                 self.note("approximated", "direct lighting written as pbrt-v4 path with maxdepth 1 (as pbrt's --upgrade does)", "note")
+            elif self.v4:
+                # v3 directlighting follows mirror and glass bounces; maxdepth 1
+                # would turn them black, so keep the depth and accept indirect light.
+                kind = "path"
+                self.note("approximated", f"direct lighting written as pbrt-v4 path with maxdepth {i.max_depth}: the "
+                          "scene has specular surfaces that directlighting follows; indirect diffuse light is added")
             else:
                 kind = "directlighting"
                 strat = i.params.get("pbrt-v3:strategy")
@@ -995,6 +1006,10 @@ class _Writer:
             m = sc.materials[name]
             if isinstance(m, M.TwoSided):
                 continue
+            if self.v4 and isinstance(m, M.CoatedDiffuse) and not _is_one(m.specular) \
+                    and isinstance(m.specular, (int, float, RGB)):
+                self.coated_as_mix(name, m, refs)
+                continue
             mtype, ps = self.material(m, refs)
             self.emit(f'MakeNamedMaterial "{name}"')
             self.emit(f'"string type" "{mtype}"', 1)
@@ -1024,6 +1039,38 @@ class _Writer:
         if not self.v4:
             self.emit("WorldEnd")
         return "\n".join(self.lines) + "\n"
+
+    def coated_as_mix(self, name: str, m: M.CoatedDiffuse, refs) -> None:
+        """pbrt-v3 plastic with Ks < 1 for pbrt-v4, which has no specular
+        scale: a mix of diffuse and coateddiffuse weighted by Ks keeps the
+        specular lobe's strength (pbrt's own --upgrade drops Ks)."""
+        ks = m.specular if isinstance(m.specular, (int, float)) else (m.specular.r + m.specular.g + m.specular.b) / 3
+        if isinstance(m.specular, RGB) and not (m.specular.r == m.specular.g == m.specular.b):
+            self.note("approximated", f"material '{name}': a coloured Ks is written as its mean for pbrt-v4")
+        self.note("approximated", f"material '{name}': pbrt-v4 coateddiffuse has no specular scale (Ks); written as "
+                  f"a mix of diffuse and coateddiffuse with amount Ks = {fmt(ks)}", "note")
+        base = dict(name=name, bump=m.bump, normal_map=m.normal_map)
+        parts = [(f"{name}.diffuse", M.Diffuse(**base, reflectance=m.diffuse))]
+        if ks > 0:
+            coated = M.CoatedDiffuse(**base, diffuse=m.diffuse, specular=1.0, eta=m.eta, roughness=m.roughness,
+                                     thickness=m.thickness, model=m.model)
+            parts.append((f"{name}.coated", coated))
+        for part_name, part in parts:
+            mtype, ps = self.material(part, refs)
+            self.emit(f'MakeNamedMaterial "{part_name}"')
+            self.emit(f'"string type" "{mtype}"', 1)
+            for p in ps:
+                self.emit(p, 1)
+        if ks > 0:
+            self.emit(f'MakeNamedMaterial "{name}"')
+            self.emit('"string type" "mix"', 1)
+            self.emit(f'"string materials" [ "{name}.diffuse" "{name}.coated" ]', 1)
+            self.emit(f'"float amount" [ {fmt(min(ks, 1.0))} ]', 1)
+        else:
+            refs_alias = parts[0][0]
+            self.emit(f'MakeNamedMaterial "{name}"')
+            self.emit('"string type" "mix"', 1)
+            self.emit(f'"string materials" [ "{refs_alias}" "{refs_alias}" ]', 1)
 
     def material_refs(self) -> dict[str, str]:
         """Two-sided wrappers resolve to what they wrap: pbrt shades both sides."""
@@ -1063,6 +1110,14 @@ def _material_order(scene: Scene) -> list[str]:
     for n in scene.materials:
         visit(n)
     return order
+
+
+def _has_specular(scene: Scene) -> bool:
+    """Whether any material has a perfectly specular lobe (mirror, glass)."""
+    for m in scene.materials.values():
+        if isinstance(m, (M.Dielectric, M.Conductor)) and m.roughness.is_smooth:
+            return True
+    return False
 
 
 def _without_emission(s: S.Shape) -> S.Shape:
