@@ -14,9 +14,8 @@ import pytest
 from sceneport.assets.ply import read_ply, read_ply_header, write_ply
 from sceneport.diagnostics import SceneError
 
-CORPUS = Path(__file__).resolve().parents[2] / "shared" / "corpus"
-if not CORPUS.is_dir():
-    CORPUS = Path("/work/shared/corpus")
+# as in conftest.py: ../shared/corpus next to the checkout, or $SCENEPORT_CORPUS
+CORPUS = Path(os.environ.get("SCENEPORT_CORPUS", Path(__file__).resolve().parents[2] / "shared" / "corpus"))
 
 _STRUCT = {"char": "b", "int8": "b", "uchar": "B", "uint8": "B", "short": "h", "int16": "h",
            "ushort": "H", "uint16": "H", "int": "i", "int32": "i", "uint": "I", "uint32": "I",

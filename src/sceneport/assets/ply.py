@@ -34,14 +34,16 @@ non-integral count or an index out of range raises
 `sceneport.diagnostics.SceneError` located at the file (and line, for header
 and ASCII errors).
 
-Speed.  Binary elements are read with one numpy structured dtype over the
-file's bytes when every record has the same size (checked on a strided view
+Speed.  A plain file is memory-mapped (the returned arrays are copies, never
+views of it). Binary elements are read with one numpy structured dtype over
+the file's bytes when every record has the same size (checked on a strided view
 of the list counts), i.e. at memory speed.  Mixed polygon sizes take a
 vectorised path: record starts are found by advancing speculative record
 chains from evenly spaced positions in lock step (one numpy step for all
 chains) and stitching them where they meet the true chain; the values are
 then gathered at once.  ASCII bodies are tokenised with one numpy call and
-go through the same code with tokens instead of bytes.
+go through the same code with tokens instead of bytes; for mixed sizes the
+line starts are tried first as record starts (verified in one step).
 
 `write_ply` writes binary little-endian PLY (``.gz`` when the name ends with
 it, with a zeroed gzip timestamp), byte-for-byte deterministic.
