@@ -17,6 +17,9 @@ import numpy as np
 
 import sceneport
 
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from timing import best_of  # noqa: E402
+
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 EXAMPLE = os.path.join(ROOT, "examples", "cornell", "cornell.pbrt")
 
@@ -43,15 +46,6 @@ def make_mesh_file(path: str, triangles: int) -> None:
         f.write(' ]\n  "point2 uv" [ ')
         f.write(" ".join("%.6g" % x for x in uv.reshape(-1).tolist()))
         f.write(" ]\n")
-
-
-def best_of(fn, repeat=3) -> float:
-    times = []
-    for _ in range(repeat):
-        t = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t)
-    return min(times)
 
 
 def main() -> None:

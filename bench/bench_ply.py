@@ -20,13 +20,15 @@ import os
 import shutil
 import sys
 import tempfile
-import time
 
 import numpy as np
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "src"))
 
 from sceneport.assets.ply import read_ply, write_ply  # noqa: E402
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from timing import best_of  # noqa: E402
 
 
 def grid(n_tri: int):
@@ -78,15 +80,6 @@ def mixed_file(path, pos, nrm, uv, quads):
     return int(np.sum(counts - 2))
 
 
-def best(fn, repeat):
-    ts = []
-    for _ in range(repeat):
-        t = time.perf_counter()
-        fn()
-        ts.append(time.perf_counter() - t)
-    return min(ts)
-
-
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--triangles", type=int, default=3_000_000)
@@ -102,18 +95,18 @@ def main():
     rows = []
     try:
         f = os.path.join(tmp, "mesh.ply")
-        t_w = best(lambda: write_ply(f, pos, tri, normals=nrm, uvs=uv), args.repeat)
+        t_w = best_of(lambda: write_ply(f, pos, tri, normals=nrm, uvs=uv), args.repeat)
         size = os.path.getsize(f) / 1e6
         m = read_ply(f)
         assert np.array_equal(m["indices"], tri) and np.array_equal(m["positions"], pos)
-        t_r = best(lambda: read_ply(f), args.repeat)
+        t_r = best_of(lambda: read_ply(f), args.repeat)
         rows += [("sceneport", "read", "uniform", t_r, size), ("sceneport", "write", "uniform", t_w, size)]
 
         g = os.path.join(tmp, "mixed.ply")
         n_mixed = mixed_file(g, pos, nrm, uv, quads)
         gsize = os.path.getsize(g) / 1e6
         assert len(read_ply(g)["indices"]) == n_mixed
-        rows.append(("sceneport", "read", "mixed 3/4", best(lambda: read_ply(g), args.repeat), gsize))
+        rows.append(("sceneport", "read", "mixed 3/4", best_of(lambda: read_ply(g), args.repeat), gsize))
 
         if not args.no_others:
             try:
@@ -129,28 +122,28 @@ def main():
                     return out, np.array(d["face"]["vertex_indices"], np.int32)
 
                 rows.append(("plyfile", "read", "uniform, known_list_len=3",
-                             best(plyfile_fast, args.repeat), size))
+                             best_of(plyfile_fast, args.repeat), size))
                 if args.all:
-                    rows.append(("plyfile", "read", "uniform", best(lambda: plyfile.PlyData.read(f), 1), size))
+                    rows.append(("plyfile", "read", "uniform", best_of(lambda: plyfile.PlyData.read(f), 1), size))
                 d = plyfile.PlyData.read(f, known_list_len={"face": {"vertex_indices": 3}})
                 h = os.path.join(tmp, "plyfile.ply")
-                rows.append(("plyfile", "write", "uniform", best(lambda: d.write(h), 1), size))
+                rows.append(("plyfile", "write", "uniform", best_of(lambda: d.write(h), 1), size))
                 if args.all:
-                    rows.append(("plyfile", "read", "mixed 3/4", best(lambda: plyfile.PlyData.read(g), 1), gsize))
+                    rows.append(("plyfile", "read", "mixed 3/4", best_of(lambda: plyfile.PlyData.read(g), 1), gsize))
             except ImportError:
                 print("plyfile is not installed: skipped")
             try:
                 import meshio
 
-                rows.append(("meshio", "read", "uniform", best(lambda: meshio.read(f), 1), size))
+                rows.append(("meshio", "read", "uniform", best_of(lambda: meshio.read(f), 1), size))
                 mm = meshio.Mesh(pos, [("triangle", tri)], point_data={"nx": nrm[:, 0], "ny": nrm[:, 1],
                                                                       "nz": nrm[:, 2], "u": uv[:, 0],
                                                                       "v": uv[:, 1]})
                 h = os.path.join(tmp, "meshio.ply")
                 rows.append(("meshio", "write", "uniform",
-                             best(lambda: meshio.write(h, mm, binary=True), 1), size))
+                             best_of(lambda: meshio.write(h, mm, binary=True), 1), size))
                 if args.all:
-                    rows.append(("meshio", "read", "mixed 3/4", best(lambda: meshio.read(g), 1), gsize))
+                    rows.append(("meshio", "read", "mixed 3/4", best_of(lambda: meshio.read(g), 1), gsize))
             except ImportError:
                 print("meshio is not installed: skipped")
     finally:

@@ -18,7 +18,7 @@ import pytest
 
 import sceneport
 from conftest import CORPUS, corpus_params, entry_path
-from renderers import mean_abs_diff, mean_rgb, read_png_linear, render_rs_pbrt, require_rs_pbrt, srgb_to_linear
+from renderers import mean_abs_diff, mean_rgb, read_png_linear, render_rs_pbrt, require_rs_pbrt
 
 pytestmark = pytest.mark.render
 

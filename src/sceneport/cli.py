@@ -8,7 +8,7 @@ import json
 import os
 import sys
 
-from .diagnostics import Diagnostics, SceneError, SourceLoc
+from .diagnostics import SceneError, SourceLoc
 
 EXIT_OK, EXIT_ERROR, EXIT_USAGE, EXIT_STRICT = 0, 1, 2, 3
 

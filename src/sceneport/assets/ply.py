@@ -501,14 +501,6 @@ def _step_fns(st, props: list[_Prop]):
             fixed += st.usize(p.dt)
     tail = fixed
 
-    def step(pos: np.ndarray) -> np.ndarray:
-        off = pos
-        for before, p in segs:
-            off = off + before
-            c = st.counts(off, p.cdt)
-            off = off + st.usize(p.cdt) + c * st.usize(p.dt)
-        return off + tail
-
     if len(segs) == 1 and not st.ascii and segs[0][1].cdt.itemsize == 1 and st.limit > 0:
         # one list with a one-byte count: the step is a table lookup
         b0, p0 = segs[0]
@@ -516,8 +508,16 @@ def _step_fns(st, props: list[_Prop]):
         table = b0 + 1 + tail + st.usize(p0.dt) * np.minimum(np.maximum(raw, 0), st.limit)
         u8, last = st.u8, st.limit - 1
 
-        def step(pos: np.ndarray) -> np.ndarray:  # noqa: F811 -- same function, faster
+        def step(pos: np.ndarray) -> np.ndarray:
             return pos + table[u8[np.minimum(pos + b0 if b0 else pos, last)]]
+    else:
+        def step(pos: np.ndarray) -> np.ndarray:
+            off = pos
+            for before, p in segs:
+                off = off + before
+                c = st.counts(off, p.cdt)
+                off = off + st.usize(p.cdt) + c * st.usize(p.dt)
+            return off + tail
 
     segs1 = [(before, st.usize(p.cdt), st.usize(p.dt), st.count1(p.cdt)) for before, p in segs]
     if len(segs1) == 1:

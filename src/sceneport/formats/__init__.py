@@ -5,7 +5,6 @@ error listing what exists (pandoc's `getReader`)."""
 
 from __future__ import annotations
 
-import os
 from dataclasses import dataclass, field
 from typing import Callable
 

@@ -133,8 +133,6 @@ class _Reader:
         self.anon_materials = 0
         self.current_group: S.ObjectGroup | None = None
         self.in_world = False
-        self.camera_directive = None
-        self.pending = {}  # render-option directives, lowered at WorldBegin
         self.spd_cache: dict[str, SampledSpectrum] = {}
 
     def _version_defaults(self):
@@ -353,7 +351,12 @@ class _Reader:
                 return self._unknown(mtype, ps, base, d)
             kd, refl, trans = v(ps, "Kd", 0.25), v(ps, "reflect", 0.5), v(ps, "transmit", 0.5)
             self.roughness(ps, 0.1)  # no specular lobe: roughness has no effect
-            return M.DiffuseTransmission(**base, reflectance=_mul(kd, refl), transmittance=_mul(kd, trans))
+            r, t = _mul(kd, refl), _mul(kd, trans)
+            if r is None or t is None:
+                self.warn("approximated", "translucent: the product of textured Kd and reflect/transmit cannot be "
+                          "formed; the textured factor is used alone", d.loc)
+            return M.DiffuseTransmission(**base, reflectance=_mul_or_texture(kd, refl, r),
+                                         transmittance=_mul_or_texture(kd, trans, t))
         if mtype == "coatedconductor":
             refl = v(ps, "reflectance", None)
             ceta = ck = None
@@ -385,8 +388,7 @@ class _Reader:
             return M.Mix(**base, materials=(m2, m1), amount=amount)
         if mtype == "disney":
             return M.Principled(**base, base_color=v(ps, "color", 0.5), metallic=v(ps, "metallic", 0.0, "float"),
-                                roughness=v(ps, "roughness", 0.5, "float"), specular=v(ps, "speculartint", 0.0, "float")
-                                if False else 0.5, specular_tint=v(ps, "speculartint", 0.0, "float"),
+                                roughness=v(ps, "roughness", 0.5, "float"), specular_tint=v(ps, "speculartint", 0.0, "float"),
                                 anisotropic=v(ps, "anisotropic", 0.0, "float"), sheen=v(ps, "sheen", 0.0, "float"),
                                 sheen_tint=v(ps, "sheentint", 0.5, "float"), clearcoat=v(ps, "clearcoat", 0.0, "float"),
                                 clearcoat_gloss=v(ps, "clearcoatgloss", 1.0, "float"), eta=v(ps, "eta", 1.5, "float"),
@@ -529,14 +531,14 @@ class _Reader:
         if ltype == "point":
             i, s = spec("I")
             frm = ps.point3("from", np.zeros(3))
-            light = L.PointLight(transform=m @ X.translate(*frm), intensity=_mulrgb(i, sc_factor),
+            light = L.PointLight(transform=m @ X.translate(*frm), intensity=self._tint(i, sc_factor),
                                  scale=sc * s, power=self._power(ps), **common)
         elif ltype == "spot":
             i, s = spec("I")
             frm = ps.point3("from", np.zeros(3))
             to = ps.point3("to", np.array([0.0, 0.0, 1.0]))
             light = L.SpotLight(transform=m @ X.translate(*frm) @ X.rotate_z_to(to - frm),
-                                intensity=_mulrgb(i, sc_factor), scale=sc * s, power=self._power(ps),
+                                intensity=self._tint(i, sc_factor), scale=sc * s, power=self._power(ps),
                                 cone_angle=ps.float("coneangle", 30.0), cone_delta=ps.float("conedelta", 5.0),
                                 falloff="smoothstep" if self.v4 else "quartic", **common)
         elif ltype == "distant":
@@ -544,7 +546,7 @@ class _Reader:
             frm = ps.point3("from", np.zeros(3))
             to = ps.point3("to", np.array([0.0, 0.0, 1.0]))
             power = ps.float("illuminance") if self.v4 else None
-            light = L.DistantLight(transform=m @ X.rotate_z_to(to - frm), irradiance=_mulrgb(e, sc_factor),
+            light = L.DistantLight(transform=m @ X.rotate_z_to(to - frm), irradiance=self._tint(e, sc_factor),
                                    scale=sc * s, power=power if power and power > 0 else None, **common)
         elif ltype == "infinite":
             fn = ps.string("filename" if self.v4 else "mapname")
@@ -562,17 +564,17 @@ class _Reader:
                 ps.int("nsamples")
             portal = ps.vectors("portal", ("point3",), 3) if self.v4 else None
             illum = ps.float("illuminance") if self.v4 else None
-            light = L.EnvironmentLight(transform=m, radiance=_mulrgb(e, sc_factor), scale=sc * s,
+            light = L.EnvironmentLight(transform=m, radiance=self._tint(e, sc_factor), scale=sc * s,
                                        filename=fn, mapping=("equal-area" if self.v4 else "equirect") if fn else "equirect",
                                        portal=portal, illuminance=illum if illum and illum > 0 else None, **common)
         elif ltype == "goniometric":
             i, s = spec("I")
-            light = L.GoniometricLight(transform=m, intensity=_mulrgb(i, sc_factor), scale=sc * s,
+            light = L.GoniometricLight(transform=m, intensity=self._tint(i, sc_factor), scale=sc * s,
                                        filename=ps.string("filename" if self.v4 else "mapname", ""),
                                        power=self._power(ps), **common)
         elif ltype == "projection":
             i, s = spec("I") if not self.v4 else (1.0, 1.0)
-            light = L.ProjectionLight(transform=m, intensity=_mulrgb(i, sc_factor), scale=sc * s,
+            light = L.ProjectionLight(transform=m, intensity=self._tint(i, sc_factor), scale=sc * s,
                                       filename=ps.string("filename" if self.v4 else "mapname", ""),
                                       fov=ps.float("fov", 90.0 if self.v4 else 45.0), power=self._power(ps), **common)
         else:
@@ -608,6 +610,17 @@ class _Reader:
         self.warn("approximated", "a spectral light scale is kept as 1", p.loc)
         return 1.0, None
 
+    def _tint(self, value, factor):
+        """A light's spectrum times a v3 RGB `scale` (None: no factor)."""
+        if factor is None:
+            return value
+        product = _mul(value, factor)
+        if product is None:
+            self.warn("dropped", f"an RGB light scale {factor.as_tuple()} on a {type(value).__name__} spectrum "
+                      "cannot be formed; it is not applied", None)
+            return value
+        return product
+
     def _power(self, ps: ParamSet):
         if not self.v4:
             return None
@@ -632,7 +645,7 @@ class _Reader:
         fn = ps.string("filename") if self.v4 else None
         if not self.v4:
             self._drop_nsamples(ps, d)
-        return L.AreaEmission(radiance=_mulrgb(le, sc_factor), scale=sc * s, two_sided=ps.bool("twosided", False),
+        return L.AreaEmission(radiance=self._tint(le, sc_factor), scale=sc * s, two_sided=ps.bool("twosided", False),
                               power=self._power(ps), filename=fn)
 
     # ----------------------------------------------------------------- shapes
@@ -641,7 +654,7 @@ class _Reader:
         stype = d.args[0]
         ps = self._with_attributes(d.params, "shape")
         m0, m1 = self._transforms()
-        common = dict(transform=m0, transform_end=m1, material=self._current_material(d),
+        common = dict(transform=m0, transform_end=m1, material=self.gs.material,
                       reverse_orientation=self.gs.reverse)
         if self.gs.inside is not None or self.gs.outside is not None:
             common["media"] = S.MediumInterface(self.gs.inside, self.gs.outside)
@@ -742,9 +755,6 @@ class _Reader:
             raise SceneError(f"trianglemesh: faceIndices has {len(face_ids)} entries for {len(indices)} triangles", d.loc)
         return S.MeshData(pts, indices, normals, uv, tangents, face_ids)
 
-    def _current_material(self, d: Directive) -> str | None:
-        return self.gs.material
-
     def _with_attributes(self, ps: ParamSet, target: str) -> ParamSet:
         extra = self.gs.attributes.get(target)
         return ps.extend_defaults(extra) if extra else ps
@@ -794,7 +804,6 @@ class _Reader:
         else:
             raise SceneError(f"Camera: unknown type \"{ctype}\"", d.loc)
         self.scene.options.camera = c
-        self.camera_directive = d
 
     def film(self, d: Directive):
         ps = d.params
@@ -1210,13 +1219,21 @@ def _mul(a, b):
         return b.scaled(a)
     if isinstance(a, RGB) and isinstance(b, RGB):
         return RGB(a.r * b.r, a.g * b.g, a.b * b.b)
-    return a  # a texture: the product is not representable without a scale texture
+    if _is_one(a):
+        return b
+    if _is_one(b):
+        return a
+    return None  # a texture times a value other than 1: not a value
 
 
-def _mulrgb(value, factor):
-    if factor is None:
-        return value
-    return _mul(value, factor)
+def _is_one(v) -> bool:
+    return (isinstance(v, (int, float)) and v == 1.0) or v == RGB(1.0, 1.0, 1.0)
+
+
+def _mul_or_texture(a, b, product):
+    if product is not None:
+        return product
+    return a if isinstance(a, T.TextureRef) else b
 
 
 def read(path: str, version: str | None = None, diagnostics: Diagnostics | None = None) -> Scene:

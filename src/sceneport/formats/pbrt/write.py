@@ -26,7 +26,6 @@ from ...scene.camera import convert_fov
 from ...scene.scene import Scene
 from ...scene.spectra import (RGB, Blackbody, NamedSpectrum, SampledSpectrum, blackbody_peak_over_luminance,
                                sampled_luminance)
-from .read import v3_alpha_to_roughness  # noqa: F401  (kept for callers that want v3 numbers)
 from .spectra_data import GLASS_ETA, METAL_RGB
 from .transforms import is_identity, to_pbrt_matrix
 
@@ -252,8 +251,8 @@ class _Writer:
                     ps.append(v("reflectance", m.reflectance)[0])
                 else:
                     ps += [v("conductor.eta", m.conductor_eta)[0], v("conductor.k", m.conductor_k)[0]]
-                ps += [p.replace('"float ', '"float conductor.', 1) for p in self.roughness(m.conductor_roughness)[:-1]]
-                ps += [p.replace('"float ', '"float interface.', 1) for p in self.roughness(m.interface_roughness)]
+                ps += [_prefixed(p, "conductor.") for p in self.roughness(m.conductor_roughness)[:-1]]
+                ps += [_prefixed(p, "interface.") for p in self.roughness(m.interface_roughness)]
                 ps += [self._eta("interface.eta", m.interface_eta), v("thickness", m.thickness, kind="float")[0]]
                 return "coatedconductor", ps
             self.note("approximated", f"material '{m.name}': pbrt-v3 has no coated conductor; written as metal")
@@ -267,16 +266,14 @@ class _Writer:
                 if not _is_one(m.scale):
                     ps.append(v("scale", m.scale, kind="float")[0])
                 return "diffusetransmission", ps
+            if isinstance(m.scale, T.TextureRef):
+                self.note("approximated", f"material '{m.name}': a textured transmission scale is dropped for pbrt-v3")
             ps += [v("Kd", m.scale if not isinstance(m.scale, T.TextureRef) else 1.0)[0], '"rgb Ks" [ 0 0 0 ]',
                    v("reflect", m.reflectance)[0], v("transmit", m.transmittance)[0]]
             return "translucent", ps
         if isinstance(m, M.Mix):
             a, b = (refs.get(n, n) for n in m.materials)
-            amount = m.amount
-            if v4 and isinstance(amount, RGB):
-                if not amount.r == amount.g == amount.b:
-                    self.note("approximated", f"material '{m.name}': pbrt-v4 mix amount is a float; the mean is used")
-                amount = (amount.r + amount.g + amount.b) / 3
+            amount = self.as_float(m.amount, f"material '{m.name}': pbrt-v4 mix amount") if v4 else m.amount
             ps.append(v("amount", amount, kind="float" if v4 else "spectrum")[0])
             if v4:
                 return "mix", ps + [f'"string materials" [ "{a}" "{b}" ]']
@@ -311,9 +308,9 @@ class _Writer:
             return "matte", ps
         if isinstance(m, M.Unknown):
             if m.source_format == self.version:
-                return m.type, ps + [_raw_param(k, val) for k, val in m.params.items()]
+                return m.type, ps + [self.raw_param(k, val) for k, val in m.params.items()]
             if m.source_format in ("pbrt-v3", "pbrt-v4") and m.type == "uber" and not v4:
-                return m.type, ps + [_raw_param(k, val) for k, val in m.params.items()]
+                return m.type, ps + [self.raw_param(k, val) for k, val in m.params.items()]
             kd = _unknown_colour(m)
             self.note("approximated", f"material '{m.name}' ({m.source_format} '{m.type}') has no {self.version} "
                       f"equivalent; written as diffuse")
@@ -404,7 +401,7 @@ class _Writer:
                 self.note("approximated", f"texture '{t.name}': {t.source_format} procedural '{t.type}' written as a constant")
                 cls, ps = "constant", [v("value", 0.5, kind=t.kind)[0]]
             else:
-                ps += [_raw_param(k, val) for k, val in t.params.items()]
+                ps += [self.raw_param(k, val) for k, val in t.params.items()]
                 if t.type == "uv" and self.v4:
                     self.note("dropped", f"texture '{t.name}': pbrt-v4 has no 'uv' texture")
                     cls, ps = "constant", [v("value", 0.5, kind=t.kind)[0]]
@@ -573,7 +570,7 @@ class _Writer:
             return "curve", ps
         if isinstance(s, S.UnknownShape):
             if s.source_format in ("pbrt-v3", "pbrt-v4") and (s.source_format == self.version or not self.v4):
-                return s.type, [_raw_param(k, val) for k, val in s.params.items()]
+                return s.type, [self.raw_param(k, val) for k, val in s.params.items()]
             self.note("dropped", f"shape '{s.type}' of {s.source_format} has no {self.version} equivalent")
             return "sphere", ['"float radius" [ 0 ]']
         raise SceneError(f"no pbrt writer for shape {type(s).__name__}")
@@ -685,13 +682,12 @@ class _Writer:
                 ps.append(f'"float fov" [ {fmt(light.fov)} ]')
         elif isinstance(light, (L.SunLight, L.SkyLight)):
             self.note("dropped", f"{type(light).__name__}: pbrt has no sun or sky light (baking is not implemented yet)")
-            self.lines.pop() if False else None
             self.emit("AttributeEnd")
             return
         elif isinstance(light, L.UnknownLight):
             if light.source_format == self.version:
                 ltype = light.type
-                ps += [_raw_param(k, v) for k, v in light.params.items()]
+                ps += [self.raw_param(k, v) for k, v in light.params.items()]
             else:
                 self.note("dropped", f"light '{light.type}' of {light.source_format} has no pbrt equivalent")
                 self.emit("AttributeEnd")
@@ -758,7 +754,7 @@ class _Writer:
                 self.note("approximated", "pbrt-v3 environment camera is equirectangular; equal-area mapping changed")
         elif c.projection == "realistic":
             ctype = "realistic"
-            ps += [_raw_param(k[5:], v) for k, v in c.params.items() if k.startswith("pbrt:")]
+            ps += [self.raw_param(k[5:], v) for k, v in c.params.items() if k.startswith("pbrt:")]
         else:
             raise SceneError(f"no pbrt camera for projection '{c.projection}'")
         if c.projection in ("perspective", "orthographic", "realistic") and c.lens_radius > 0:
@@ -778,11 +774,11 @@ class _Writer:
         self.integrator()
         acc = o.params.get("pbrt:accelerator")
         if acc is not None:
-            self.directive("Accelerator", acc[0], [_raw_param(k, v) for k, v in acc[1].items()])
+            self.directive("Accelerator", acc[0], [self.raw_param(k, v) for k, v in acc[1].items()])
         for k, v in o.params.items():
             if k.startswith("pbrt-v4:option:"):
                 if self.v4:
-                    self.emit(f"Option {_raw_param(k[len('pbrt-v4:option:'):], v)}")
+                    self.emit(f"Option {self.raw_param(k[len('pbrt-v4:option:'):], v)}")
                 else:
                     self.note("dropped", f"pbrt-v4 Option {k[len('pbrt-v4:option:'):]} has no pbrt-v3 equivalent")
         cs = o.params.get("pbrt-v4:colorspace")
@@ -837,7 +833,7 @@ class _Writer:
                 elif k == "pbrt-v4:pixelbounds":
                     ps.append(f'"integer pixelbounds" [ {" ".join(map(str, v))} ]')
                 elif k.startswith("pbrt-v4:") and " " in k:
-                    ps.append(_raw_param(k[len("pbrt-v4:"):], v))
+                    ps.append(self.raw_param(k[len("pbrt-v4:"):], v))
                 elif k == "pbrt-v4:coordinatesystem":
                     ps.append(f'"string coordinatesystem" "{v}"')
         else:
@@ -850,6 +846,8 @@ class _Writer:
                 ps.append(f'"float maxsampleluminance" [ {fmt(f.max_component_value)} ]')
             if f.white_balance or f.sensor != "cie1931":
                 self.note("dropped", "pbrt-v3 film has no sensor or white balance")
+            for k in f.params:
+                self.note("dropped", f"film parameter {k} has no pbrt-v3 equivalent")
         self.directive("Film", ftype, ps)
 
     def filter(self) -> None:
@@ -879,8 +877,6 @@ class _Writer:
             if kind in ("zsobol", "pmj02bn"):
                 self.note("approximated", f"sampler '{kind}' is pbrt-v4 only; written as {names[kind]}", "note")
             kind = names.get(kind, kind)
-        if kind == "maxmindist" and s.params.get("pbrt-v3:maxmindist") is None and not self.v4:
-            kind = "maxmindist"
         ps = []
         if kind == "stratified":
             xs = s.params.get("stratified:xsamples")
@@ -934,7 +930,7 @@ class _Writer:
             if not k.startswith("pbrt:"):
                 continue
             if self.same_version:
-                ps.append(_raw_param(k[5:], v))
+                ps.append(self.raw_param(k[5:], v))
             else:
                 self.note("dropped", f"integrator parameter {k[5:]} of {self.scene.source_format} not carried to {self.version}", "note")
         self.directive("Integrator", kind, ps)
@@ -959,7 +955,7 @@ class _Writer:
                        f'"{pt} p1" [ {fmt_list(m.p1)} ]']
         elif isinstance(m, MD.UnknownMedium) and m.source_format == self.version:
             mtype = m.type
-            ps += [_raw_param(k, v) for k, v in m.params.items()]
+            ps += [self.raw_param(k, v) for k, v in m.params.items()]
         else:
             self.note("approximated", f"medium '{name}' of unknown type written as homogeneous")
             mtype = "homogeneous"
@@ -1010,11 +1006,7 @@ class _Writer:
                     and isinstance(m.specular, (int, float, RGB)):
                 self.coated_as_mix(name, m, refs)
                 continue
-            mtype, ps = self.material(m, refs)
-            self.emit(f'MakeNamedMaterial "{name}"')
-            self.emit(f'"string type" "{mtype}"', 1)
-            for p in ps:
-                self.emit(p, 1)
+            self.named_material(name, *self.material(m, refs))
         if not sc.options.camera.medium:
             for name, med in sc.media.items():
                 self.medium(name, med)
@@ -1044,9 +1036,9 @@ class _Writer:
         """pbrt-v3 plastic with Ks < 1 for pbrt-v4, which has no specular
         scale: a mix of diffuse and coateddiffuse weighted by Ks keeps the
         specular lobe's strength (pbrt's own --upgrade drops Ks)."""
-        ks = m.specular if isinstance(m.specular, (int, float)) else (m.specular.r + m.specular.g + m.specular.b) / 3
-        if isinstance(m.specular, RGB) and not (m.specular.r == m.specular.g == m.specular.b):
-            self.note("approximated", f"material '{name}': a coloured Ks is written as its mean for pbrt-v4")
+        ks = self.as_float(m.specular, f"material '{name}': pbrt-v4 mix amount (from Ks)")
+        if ks > 1:
+            self.note("approximated", f"material '{name}': Ks = {fmt(ks)} above 1 is written as a mix amount of 1")
         self.note("approximated", f"material '{name}': pbrt-v4 coateddiffuse has no specular scale (Ks); written as "
                   f"a mix of diffuse and coateddiffuse with amount Ks = {fmt(ks)}", "note")
         base = dict(name=name, bump=m.bump, normal_map=m.normal_map)
@@ -1055,22 +1047,31 @@ class _Writer:
             coated = M.CoatedDiffuse(**base, diffuse=m.diffuse, specular=1.0, eta=m.eta, roughness=m.roughness,
                                      thickness=m.thickness, model=m.model)
             parts.append((f"{name}.coated", coated))
+        if ks <= 0:  # no specular lobe: plain diffuse, as pbrt's --upgrade does
+            self.named_material(name, *self.material(parts[0][1], refs))
+            return
         for part_name, part in parts:
-            mtype, ps = self.material(part, refs)
-            self.emit(f'MakeNamedMaterial "{part_name}"')
-            self.emit(f'"string type" "{mtype}"', 1)
-            for p in ps:
-                self.emit(p, 1)
-        if ks > 0:
-            self.emit(f'MakeNamedMaterial "{name}"')
-            self.emit('"string type" "mix"', 1)
-            self.emit(f'"string materials" [ "{name}.diffuse" "{name}.coated" ]', 1)
-            self.emit(f'"float amount" [ {fmt(min(ks, 1.0))} ]', 1)
-        else:
-            refs_alias = parts[0][0]
-            self.emit(f'MakeNamedMaterial "{name}"')
-            self.emit('"string type" "mix"', 1)
-            self.emit(f'"string materials" [ "{refs_alias}" "{refs_alias}" ]', 1)
+            self.named_material(part_name, *self.material(part, refs))
+        self.named_material(name, "mix", [f'"string materials" [ "{name}.diffuse" "{name}.coated" ]',
+                                          f'"float amount" [ {fmt(min(ks, 1.0))} ]'])
+
+    def raw_param(self, key: str, values) -> str:
+        return _raw_param(key, values, self.v4)
+
+    def named_material(self, name: str, mtype: str, ps: list[str]) -> None:
+        self.emit(f'MakeNamedMaterial "{name}"')
+        self.emit(f'"string type" "{mtype}"', 1)
+        for p in ps:
+            self.emit(p, 1)
+
+    def as_float(self, value, what: str) -> float:
+        """A float for a target slot that takes no colour: a grey colour as
+        its value, any other colour as its mean (reported)."""
+        if isinstance(value, RGB):
+            if not value.r == value.g == value.b:
+                self.note("approximated", f"{what} takes a float; the mean of {value.as_tuple()} is used")
+            return (value.r + value.g + value.b) / 3
+        return value
 
     def material_refs(self) -> dict[str, str]:
         """Two-sided wrappers resolve to what they wrap: pbrt shades both sides."""
@@ -1110,6 +1111,15 @@ def _material_order(scene: Scene) -> list[str]:
     for n in scene.materials:
         visit(n)
     return order
+
+
+def _prefixed(param: str, prefix: str) -> str:
+    """`"float uroughness" [..]` -> `"float conductor.uroughness" [..]` (any type,
+    textures included; remaproughness is not prefixed)."""
+    ptype, _, rest = param[1:].partition(" ")
+    if rest.startswith("remaproughness"):
+        return param
+    return f'"{ptype} {prefix}{rest}'
 
 
 def _has_specular(scene: Scene) -> bool:
@@ -1220,13 +1230,13 @@ def _unknown_colour(m: M.Unknown):
     return 0.5
 
 
-def _raw_param(key: str, values) -> str:
+def _raw_param(key: str, values, v4: bool = True) -> str:
     """A parameter kept in the source vocabulary: key is "type name"."""
     t = key.split()[0]
     if t in ("string", "texture") or (t == "spectrum" and values and isinstance(values[0], str)):
         return f'"{key}" [ {" ".join(chr(34) + str(v) + chr(34) for v in values)} ]'
     if t == "bool":
-        return f'"{key}" [ {" ".join("true" if v else "false" for v in values)} ]'
+        return f'"{key}" [ {" ".join(fmt_bool(v, v4) for v in values)} ]'
     if t == "integer":
         return f'"{key}" [ {" ".join(str(int(v)) for v in values)} ]'
     return f'"{key}" [ {fmt_list(values)} ]'
