@@ -114,3 +114,15 @@ def test_v3_blackbody_light_is_luminance_normalised(tmp_path):
     scale = re.search(r'"rgb scale" \[ ([\d.e+-]+)', text).group(1)
     assert float(temp) == 6500
     assert float(factor) * float(scale) == pytest.approx(2.0, rel=1e-6)  # the source's [6500 2]
+
+
+def test_v3_sampling_hints_are_reported_not_silently_dropped(tmp_path):
+    s = scene_of(tmp_path, 'LightSource "infinite" "integer samples" [ 4 ]\n'
+                           'Texture "c" "color" "checkerboard" "string aamode" "closedform"\n'
+                           'AttributeBegin\nAreaLightSource "diffuse" "integer nsamples" [ 8 ]\nShape "sphere"\n'
+                           'AttributeEnd\nWorldEnd\n')
+    dropped = [d.message for d in s.diagnostics if d.code == "dropped"]
+    assert any('"integer samples"' in m for m in dropped)
+    assert any('"integer nsamples"' in m for m in dropped)
+    assert any("aamode" in m for m in dropped)
+    assert not s.diagnostics.by_code("unused-parameter")

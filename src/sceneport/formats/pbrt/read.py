@@ -476,8 +476,10 @@ class _Reader:
         elif cls == "checkerboard":
             tex = T.CheckerboardTexture(key, kind, tex1=v("tex1", 1.0), tex2=v("tex2", 0.0), mapping=mapping,
                                         dimension=ps.int("dimension", 2))
-            if not self.v4:
-                ps.string("aamode")
+            aamode = None if self.v4 else ps.find("aamode", ("string",))
+            if aamode is not None:
+                self.warn("dropped", f"checkerboard \"aamode\" {aamode.values[0]} (pbrt-v3's antialiasing "
+                          "choice) is not kept; targets filter the texture their own way", aamode.loc, "note")
         elif cls == "scale":
             if self.v4:
                 tex = T.ScaleTexture(key, kind, tex=v("tex", 1.0), scale=v("scale", 1.0, "float"))
@@ -559,9 +561,6 @@ class _Reader:
                     self.warn("missing-file", f"environment map not found: '{fn}'", d.loc)
                 else:
                     self.scene.source_files.append(full)
-            if not self.v4:
-                ps.int("samples")
-                ps.int("nsamples")
             portal = ps.vectors("portal", ("point3",), 3) if self.v4 else None
             illum = ps.float("illuminance") if self.v4 else None
             light = L.EnvironmentLight(transform=m, radiance=self._tint(e, sc_factor), scale=sc * s,
@@ -628,10 +627,11 @@ class _Reader:
         return pw if pw is not None and pw > 0 else None
 
     def _drop_nsamples(self, ps: ParamSet, d: Directive):
-        p = ps.find("nsamples", ("integer",))
-        if p is not None:
-            self.warn("dropped", "\"integer nsamples\" is a pbrt-v3 light-sampling hint that the model does not keep",
-                      p.loc, "note")
+        for name in ("nsamples", "samples"):  # infinite lights took either name
+            p = ps.find(name, ("integer",))
+            if p is not None:
+                self.warn("dropped", f"\"integer {name}\" is a pbrt-v3 light-sampling hint that the model does not "
+                          "keep", p.loc, "note")
 
     def area_light(self, d: Directive, ps: ParamSet) -> L.AreaEmission:
         atype = d.args[0]

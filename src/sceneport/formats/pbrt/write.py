@@ -891,6 +891,8 @@ class _Writer:
             ps.append(f'"integer pixelsamples" [ {s.spp} ]')
         if self.v4 and s.seed is not None:
             ps.append(f'"integer seed" [ {s.seed} ]')
+        elif s.seed is not None:
+            self.note("dropped", f"sampler seed {s.seed}: pbrt-v3 samplers take no seed", "note")
         if self.v4 and "pbrt-v4:randomization" in s.params and kind in ("sobol", "paddedsobol", "zsobol", "halton"):
             ps.append(f'"string randomization" "{s.params["pbrt-v4:randomization"]}"')
         if not self.v4 and "pbrt-v3:dimensions" in s.params:
@@ -927,7 +929,10 @@ class _Writer:
             self.note("approximated", f"integrator '{kind}' is not in pbrt-v3; {alt} written")
             kind = alt
         for k, v in i.params.items():
+            if k == "pbrt-v3:strategy" and i.kind == "direct" and not self.v4:
+                continue  # written above
             if not k.startswith("pbrt:"):
+                self.note("dropped", f"integrator parameter {k} has no {self.version} equivalent", "note")
                 continue
             if self.same_version:
                 ps.append(self.raw_param(k[5:], v))
