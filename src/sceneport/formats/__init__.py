@@ -63,11 +63,20 @@ def detect_format(path: str) -> Format:
 _loaded = False
 
 
+# Each package registers its formats when imported. A package not written yet
+# is skipped, so that formats can land one at a time.
+_PACKAGES = ("pbrt", "mitsuba", "luxcore", "luxrender", "tungsten", "gltf")
+
+
 def _load() -> None:
     global _loaded
     if not _loaded:
         _loaded = True
-        from . import pbrt  # noqa: F401  (registers pbrt-v3 and pbrt-v4)
+        import importlib
+        import importlib.util
+        for name in _PACKAGES:
+            if importlib.util.find_spec(f"{__name__}.{name}") is not None:
+                importlib.import_module(f"{__name__}.{name}")
 
 
 def readable() -> list[str]:
