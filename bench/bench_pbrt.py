@@ -81,9 +81,17 @@ def main() -> None:
         cli = [sys.executable, "-m", "sceneport", "convert", EXAMPLE, "-t", "pbrt-v4", "-q"]
         t_cli = best_of(lambda: subprocess.run(cli + ["-o", os.path.join(tmp, f"cli{time.perf_counter_ns()}")],
                                                check=True, capture_output=True), 5)
+        # The floors the command line cannot go below: the interpreter's own
+        # start (with this machine's site hooks) and numpy's import, which the
+        # scene model needs.
+        t_python = best_of(lambda: subprocess.run([sys.executable, "-c", "pass"], check=True), 5)
+        t_numpy = best_of(lambda: subprocess.run([sys.executable, "-c", "import numpy"], check=True), 5)
         print(f"small scene ({os.path.relpath(EXAMPLE, ROOT)}):")
         print(f"  convert through the API {t_api * 1000:7.1f} ms")
         print(f"  convert from the CLI    {t_cli * 1000:7.1f} ms (whole process)")
+        print(f"    floor: python -c pass {t_python * 1000:7.1f} ms, python -c 'import numpy' {t_numpy * 1000:7.1f} ms")
+        if sys.dont_write_bytecode:
+            print("    (PYTHONDONTWRITEBYTECODE is set: every module is compiled at each start)")
 
 
 if __name__ == "__main__":

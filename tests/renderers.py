@@ -287,3 +287,56 @@ def noise_floor(render_fn: Callable[[str], np.ndarray],
     a = render_fn(samplers[0])
     b = render_fn(samplers[1])
     return metric(a, b)
+
+
+# ---------------------------------------------------------------- rs_pbrt's own gaps
+
+_MIRROR_Z = np.diag([1.0, 1.0, -1.0, 1.0])
+
+
+def express_reverse_orientation_for_rs_pbrt(scene):
+    """A copy of `scene` in which `ReverseOrientation` on a disk, sphere or
+    cylinder is written as a mirror of the object's z axis instead.
+
+    rs_pbrt ignores ReverseOrientation on these shapes (docs/rs_pbrt-notes.md:
+    `false` is hard-coded in its api.rs), so a downward-facing disk light
+    shines upward there. In pbrt-v3 the surface normal is the cross product of
+    the world-space tangents, flipped when `reverseOrientation ^
+    transformSwapsHandedness` (core/interaction.cpp), and rs_pbrt honours the
+    transform: the same surface with object z mirrored (disk height, sphere
+    and cylinder z range negated) faces the same way as the original with
+    ReverseOrientation (measured on killeroo-gold: 0.351 vs the reference's
+    0.362 mean red, instead of 0.018). Only the v direction of the shape's uv changes, which
+    these test scenes do not texture. A test-harness adaptation for one
+    renderer, not a conversion: the writers keep ReverseOrientation.
+    """
+    import copy
+
+    from sceneport.scene import shapes as S
+
+    def fix(shape):
+        if not shape.reverse_orientation or not isinstance(shape, (S.Disk, S.Sphere, S.Cylinder)):
+            return shape
+        s = copy.copy(shape)
+        s.reverse_orientation = False
+        s.transform = shape.transform @ _MIRROR_Z
+        if shape.transform_end is not None:
+            s.transform_end = shape.transform_end @ _MIRROR_Z
+        if isinstance(s, S.Disk):
+            s.height = -shape.height
+        elif isinstance(s, S.Sphere):
+            lo = -shape.radius if shape.z_min is None else shape.z_min
+            hi = shape.radius if shape.z_max is None else shape.z_max
+            s.z_min, s.z_max = -hi, -lo
+        else:
+            s.z_min, s.z_max = -shape.z_max, -shape.z_min
+        return s
+
+    out = copy.copy(scene)
+    out.shapes = [fix(s) for s in scene.shapes]
+    out.groups = {}
+    for name, g in scene.groups.items():
+        g2 = copy.copy(g)
+        g2.shapes = [fix(s) for s in g.shapes]
+        out.groups[name] = g2
+    return out

@@ -34,7 +34,9 @@ def test_same_version_round_trip_is_exact(row, tmp_path):
 # What a difference after v3 -> v4 -> v3 (or v4 -> v3 -> v4) may be, and the
 # diagnostic of the middle write that must announce it.
 EXPLAINED = [
-    (r"\.specular|\.thickness|\.model", r"coateddiffuse has no specular scale|coated diffuse is written as pbrt-v3 plastic"),
+    (r"\.specular|\.thickness|\.model", r"coateddiffuse has no specular scale|coated diffuse is written as pbrt-v3 (plastic|uber)"),
+    # pbrt-v3 has no coupled coat: its Kd is the base's albedo as seen through the coat.
+    (r"\.diffuse", r"coated diffuse is written as pbrt-v3 uber .* attenuated by the coat"),
     (r"options\.integrator\.(kind|max_depth)", r"direct lighting written as pbrt-v4 path|is not in pbrt-v[34]"),
     (r"materials\[.*\]", r"written as a mix of diffuse and coateddiffuse"),
     (r"lights\[\d+\]\.falloff", r"spot falloff"),

@@ -126,3 +126,40 @@ def test_v3_sampling_hints_are_reported_not_silently_dropped(tmp_path):
     assert any('"integer nsamples"' in m for m in dropped)
     assert any("aamode" in m for m in dropped)
     assert not s.diagnostics.by_code("unused-parameter")
+
+
+def _v3_material_params(text: str, mtype: str) -> dict[str, list[float]]:
+    block = re.search(rf'"string type" "{mtype}"\n((?:    "[^\n]*\n)*)', text)
+    assert block, f"no {mtype} material in:\n{text}"
+    return {m.group(1): [float(x) for x in m.group(2).split()]
+            for m in re.finditer(r'"(?:rgb|float) (\w+)" \[ ([^\]]*) \]', block.group(1))}
+
+
+def test_v4_coateddiffuse_goes_to_v3_uber_with_the_coat_losses(tmp_path):
+    # pbrt-v3 plastic's Fresnel is that of light leaving the glass (total
+    # reflection past 41.8 degrees); uber has the coat's own interface and eta.
+    s = scene_of(tmp_path, 'Material "coateddiffuse" "rgb reflectance" [ 1 0.5 0 ] "float eta" [ 1.33 ]\n'
+                           '"float thickness" [ 0 ]\nShape "sphere"\n')
+    text, out = written(s, tmp_path, "pbrt-v3")
+    ps = _v3_material_params(text, "uber")
+    assert ps["eta"] == [pytest.approx(1.33)]
+    f0 = ((1.33 - 1) / (1.33 + 1)) ** 2
+    kd = ps["Kd"]
+    # A white base under a lossless coat sends out all that the coat does not
+    # reflect at normal incidence; a black base stays black; a grey one loses
+    # more than the coat's reflection (light trapped by internal reflection).
+    assert kd[0] == pytest.approx(1 - f0, rel=1e-6)
+    assert kd[2] == 0
+    assert kd[1] < 0.5 * (1 - f0)
+    assert any(d.code == "approximated" and "uber" in d.message for d in out.diagnostics)
+
+
+def test_v3_uber_stays_uber_not_plastic(tmp_path):
+    # uber's coat has the right Fresnel and its own eta; plastic's does not:
+    # a v3 -> v3 conversion must not swap one for the other.
+    s = scene_of(tmp_path, 'Material "uber" "rgb Kd" [ .4 .4 .4 ] "rgb Ks" [ 1 1 1 ] "float eta" [ 1.7 ]\n'
+                           'Shape "sphere"\nWorldEnd\n')
+    text, out = written(s, tmp_path, "pbrt-v3")
+    ps = _v3_material_params(text, "uber")
+    assert ps["Kd"] == [0.4] * 3 and ps["eta"] == [pytest.approx(1.7)]
+    assert '"plastic"' not in text

@@ -18,7 +18,8 @@ import pytest
 
 import sceneport
 from conftest import CORPUS, corpus_params, entry_path
-from renderers import mean_abs_diff, mean_rgb, read_png_linear, render_rs_pbrt, require_rs_pbrt
+from renderers import (express_reverse_orientation_for_rs_pbrt, mean_abs_diff, mean_rgb, read_png_linear,
+                       render_rs_pbrt, require_rs_pbrt)
 
 pytestmark = pytest.mark.render
 
@@ -38,6 +39,9 @@ def small(scene, width=WIDTH, spp=SPP, sampler="halton", height=None):
 
 
 def render_v3(scene, workdir: Path, **kw) -> np.ndarray:
+    # rs_pbrt ignores ReverseOrientation on disks, spheres and cylinders
+    # (killeroo-gold's downward disk light then shines up: 20x too dark).
+    scene = express_reverse_orientation_for_rs_pbrt(scene)
     out = sceneport.write(small(scene, **kw), workdir, "pbrt-v3", force=True)
     return render_rs_pbrt(Path(out.main_file), workdir)
 
@@ -83,12 +87,6 @@ REFERENCED = [r for r in corpus_params("pbrt-v4")
 # Known gaps, measured (mean rgb of the rs_pbrt render vs the reference); each
 # is an open item of issue 2's note. Not strict: a fix turns them green.
 KNOWN_GAPS = {
-    "pbrt-v4-scenes/killeroo-gold": "renders about 20x too dark in rs_pbrt (0.018 vs 0.36): not found yet",
-    "pbrt-v4-scenes/caustic-glass": "2.4x too bright: the spot light's blackbody normalisation differs "
-                                    "between pbrt-v4 and rs_pbrt's pbrt-v3",
-    "pbrt-v4-scenes/veach-mis": "1.5x too bright: pbrt-v4 coateddiffuse written as pbrt-v3 plastic keeps "
-                                "the diffuse base unattenuated by the coat",
-    "pbrt-v4-scenes/killeroo-simple": "about 17% too bright, the same coateddiffuse-as-plastic cause",
     "bitterli/volumetric-caustic.pbrt-v4": "caustics through a medium are too noisy at 16 spp for the mean "
                                            "to settle (measured -15% in red)",
 }

@@ -5,11 +5,14 @@ from __future__ import annotations
 
 import os
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 from .diagnostics import Diagnostics, SceneError
 from .formats import detect_format, get_format, writable
 from .output import Output
-from .scene.scene import Scene
+
+if TYPE_CHECKING:  # the model (and numpy) loads with the first reader or writer
+    from .scene.scene import Scene
 
 
 class StrictError(SceneError):
@@ -40,10 +43,11 @@ class ConversionResult:
         return self.write.main_file
 
 
-def read(path: str, format: str | None = None) -> Scene:
+def read(path: str, format: str | None = None, *, defines: dict[str, str] | None = None) -> Scene:
     """Read a scene file into the canonical model. `format` names the format
-    (e.g. 'pbrt-v3'); None detects it. The reader's diagnostics are in
-    `scene.diagnostics`."""
+    (e.g. 'pbrt-v3'); None detects it. `defines` gives values to a Mitsuba
+    scene's `$name` parameters (Mitsuba's `-D name=value`). The reader's
+    diagnostics are in `scene.diagnostics`."""
     path = os.fspath(path)
     if not os.path.exists(path):
         raise SceneError(f"no such file: '{path}'")
@@ -59,6 +63,10 @@ def read(path: str, format: str | None = None) -> Scene:
         fmt = get_format(format)
     if fmt.read is None:
         raise SceneError(f"format '{fmt.name}' cannot be read")
+    if defines:
+        if not fmt.name.startswith("mitsuba"):
+            raise SceneError(f"-D values apply to Mitsuba scenes only, not to {fmt.name}")
+        return fmt.read(path, diags, defines=defines)
     return fmt.read(path, diags)
 
 
@@ -101,9 +109,10 @@ def write(scene: Scene, outdir: str, format: str, *, force: bool = False, name: 
 
 
 def convert(input_path: str, outdir: str, to: str, *, from_format: str | None = None, force: bool = False,
-            strict: bool = False, name: str | None = None) -> ConversionResult:
+            strict: bool = False, name: str | None = None,
+            defines: dict[str, str] | None = None) -> ConversionResult:
     """Read `input_path` and write it as `to` into `outdir`."""
-    scene = read(input_path, from_format)
+    scene = read(input_path, from_format, defines=defines)
     result = write(scene, outdir, to, force=force, name=name, _strict=strict)
     diags = Diagnostics()
     diags.extend(scene.diagnostics)
@@ -123,3 +132,11 @@ def dry_run(scene: Scene, format: str) -> Diagnostics:
         finally:
             out.abort()
     return diags
+
+
+def verify(source: str, targets: list[str], outdir: str, **options):
+    """Convert `source` to each target, render the source and every
+    conversion with their renderers, and compare (see `sceneport.verify.run`).
+    Returns a `Verification` with the numbers and the image arrays."""
+    from .verify.run import verify as run
+    return run(source, targets, outdir, **options)

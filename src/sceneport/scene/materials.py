@@ -97,7 +97,8 @@ class CoatedDiffuse(Material):
     physical coat). `model` records the source's lobe model, which writers use
     to choose the closest target (``"layered"``: pbrt-v4 stochastic layering;
     ``"pbrt-v3-plastic"``: diffuse + Fresnel-weighted microfacet, no
-    coupling; ``"ashikhmin-shirley"``: pbrt-v3 substrate, LuxCore glossy;
+    coupling; ``"pbrt-v3-uber"``: the same with the coat's own Fresnel and
+    eta; ``"ashikhmin-shirley"``: pbrt-v3 substrate, LuxCore glossy;
     ``"mitsuba-plastic"``)."""
 
     diffuse: Value = 0.5

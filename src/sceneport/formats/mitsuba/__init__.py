@@ -13,7 +13,11 @@ from .. import Format, register
 _SCENE_VERSION = re.compile(r"<scene\b[^>]*\bversion\s*=\s*[\"'](\d+)\.", re.S)
 
 STATUS = {
-    "status": "in progress",
+    "status": "reader done; writers in progress",
+    "read": "0.x and 2.x/3.x XML: include, default/$name, path, ref/alias (cycle-checked), every transform "
+            "element, rgb/srgb/spectrum/blackbody values, every plugin family lowered (see read.py)",
+    "read_not_yet": "0.x equally spaced <spectrum> lists; rectangle/disk/sphere uv orientation (Mitsuba's "
+                    "v = 0 is the image top) is not converted; textured emission",
 }
 
 
@@ -24,9 +28,10 @@ def _is_version(major_ok):
     return sniff
 
 
-def _read(path, diagnostics):
+def _read(path, diagnostics, defines=None):
+    """`defines`: `$name` values overriding the file's <default>s (Mitsuba's -D)."""
     from .read import read
-    return read(path, diagnostics)
+    return read(path, diagnostics, defines)
 
 
 def _writer(version):

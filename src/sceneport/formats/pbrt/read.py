@@ -320,9 +320,11 @@ class _Reader:
         if mtype == "uber":
             kr, kt, opacity = v(ps, "Kr", 0.0), v(ps, "Kt", 0.0), v(ps, "opacity", 1.0)
             if kr == 0.0 and kt == 0.0 and opacity == 1.0 or (kr == RGB(0, 0, 0) and kt in (0.0, RGB(0, 0, 0))):
+                # uber's coat Fresnel is FresnelDielectric(1, eta) (materials/uber.cpp),
+                # plastic's FresnelDielectric(1.5, 1): not the same lobe.
                 return M.CoatedDiffuse(**base, diffuse=v(ps, "Kd", 0.25), specular=v(ps, "Ks", 0.25),
                                        eta=self._eta(ps, 1.5), roughness=self.roughness(ps, 0.1),
-                                       thickness=0.0, model="pbrt-v3-plastic")
+                                       thickness=0.0, model="pbrt-v3-uber")
             return self._unknown(mtype, ps, base, d, extra={"Kr": kr, "Kt": kt, "opacity": opacity})
         if mtype in ("conductor", "metal"):
             refl = v(ps, "reflectance", None) if self.v4 else None

@@ -239,8 +239,27 @@ class _Writer:
                 return "coateddiffuse", ps
             if m.model == "ashikhmin-shirley":
                 return "substrate", ps + [v("Kd", m.diffuse)[0], v("Ks", m.specular)[0]] + self.roughness(m.roughness)
+            if m.model == "pbrt-v3-uber":
+                ps += [v("Kd", m.diffuse)[0], v("Ks", m.specular)[0], self._uber_eta(m)]
+                return "uber", ps + self.roughness(m.roughness)
             if m.model != "pbrt-v3-plastic":
-                self.note("approximated", f"material '{m.name}': a layered coated diffuse is written as pbrt-v3 plastic")
+                # A physical coat (pbrt-v4 layered, Mitsuba plastic) goes to uber, not
+                # plastic: plastic's coat Fresnel is FresnelDielectric(1.5, 1)
+                # (pbrt-v3 materials/plastic.cpp), i.e. light leaving the glass, which
+                # reflects totally beyond 41.8 degrees (measured: veach-mis's grazing
+                # plates 1.5x too bright); uber's is FresnelDielectric(1, eta)
+                # (materials/uber.cpp), the coat's real interface, and uber takes eta.
+                # Both add Kd / pi unattenuated, so Kd is the coat-attenuated albedo.
+                diffuse = _coat_attenuated_diffuse(m)
+                how = ("Kd attenuated by the coat (its albedo at normal incidence)" if diffuse is not m.diffuse
+                       else "a textured Kd not attenuated by the coat (too bright by the coat's loss)")
+                self.note("approximated", f"material '{m.name}': a layered coated diffuse is written as "
+                          f"pbrt-v3 uber (diffuse + coat reflection, no coupling) with {how}")
+                if not (_is_zero(m.albedo) and _is_zero(m.g)):
+                    self.note("dropped", f"material '{m.name}': pbrt-v3 has no scattering medium inside a coat "
+                              "(coateddiffuse albedo, g)")
+                ps += [v("Kd", diffuse)[0], v("Ks", m.specular)[0], self._uber_eta(m)]
+                return "uber", ps + self.roughness(m.roughness)
             if not (isinstance(m.eta, (int, float)) and abs(m.eta - 1.5) < 1e-6):
                 self.note("approximated", f"material '{m.name}': pbrt-v3 plastic has a fixed eta of 1.5")
             ps += [v("Kd", m.diffuse)[0], v("Ks", m.specular)[0]]
@@ -316,6 +335,14 @@ class _Writer:
                       f"equivalent; written as diffuse")
             return ("diffuse" if v4 else "matte"), ps + [v("reflectance" if v4 else "Kd", kd)[0]]
         raise SceneError(f"material '{m.name}': no pbrt writer for {type(m).__name__}")
+
+    def _uber_eta(self, m: M.CoatedDiffuse) -> str:
+        """pbrt-v3 uber's eta is a float texture (materials/uber.cpp)."""
+        if isinstance(m.eta, (int, float, T.TextureRef)):
+            return self.spectrum("eta", m.eta, kind="float")[0]
+        e = _scalar_eta(m.eta)
+        self.note("approximated", f"material '{m.name}': pbrt-v3 uber takes a single eta; {fmt(e)} written")
+        return f'"float eta" [ {fmt(e)} ]'
 
     def _eta(self, name: str, eta) -> str:
         if isinstance(eta, (int, float)) or isinstance(eta, T.TextureRef):
@@ -645,7 +672,7 @@ class _Writer:
                 power = None
         elif isinstance(light, L.EnvironmentLight):
             ltype = "infinite"
-            if light.filename:
+            if light.filename or light.image is not None:
                 fn = self.envmap(light)
                 ps.append(f'"string {"filename" if self.v4 else "mapname"}" "{fn}"')
                 if not _is_one(light.radiance):
@@ -709,8 +736,17 @@ class _Writer:
         self.emit("AttributeEnd")
 
     def envmap(self, light: L.EnvironmentLight) -> str:
+        if light.image is not None:  # a baked sky (passes/sky.py): saved as this target reads it
+            from ...passes.textures import env_map_for_target
+            return env_map_for_target(light.image, light.mapping, self.version, self.out, "sky")
         want = "equal-area" if self.v4 else "equirect"
         if light.mapping == want:
+            if not self.v4:  # rs_pbrt reads only .hdr environment maps (FORMAT-FACTS): re-encode the others
+                from ...passes.textures import env_file_for_target
+                hdr = env_file_for_target(light.filename, light.mapping, self.version, self.out, self.diags,
+                                          self.scene.base_dir, light.encoding)
+                if hdr is not None:
+                    return hdr[0]
             return self.asset(light.filename)
         from ...assets import envmap as EM
         from ...assets.images import read_image, write_image
@@ -721,7 +757,9 @@ class _Writer:
         img = read_image(src)
         conv = EM.equirect_to_equal_area(img) if want == "equal-area" else EM.equal_area_to_equirect(img)
         stem = os.path.splitext(os.path.basename(light.filename))[0]
-        rel = self.out.unique(f"textures/{stem}-{'equalarea' if want == 'equal-area' else 'equirect'}.exr")
+        # pbrt-v3 output goes to rs_pbrt too, which reads only .hdr environment maps (FORMAT-FACTS)
+        ext = ".exr" if self.v4 else ".hdr"
+        rel = self.out.unique(f"textures/{stem}-{'equalarea' if want == 'equal-area' else 'equirect'}{ext}")
         write_image(self.out.path(rel), conv)
         self.note("asset", f"environment map '{light.filename}' resampled from {light.mapping} to {want}: {rel}", "note")
         return rel
@@ -1204,6 +1242,69 @@ def _reflectance_to_eta_k(r):
     return None
 
 
+def _scalar_eta(eta) -> float:
+    """One index of refraction for a target that takes a float: a named glass
+    by its pbrt-v4 value, a sampled one by its visible mean, a texture as 1.5."""
+    if isinstance(eta, (int, float)):
+        return float(eta)
+    if isinstance(eta, NamedSpectrum):
+        return GLASS_ETA.get(eta.name, 1.5)
+    if isinstance(eta, SampledSpectrum):
+        return _mean_in_visible(eta)
+    return 1.5
+
+
+def _fresnel_dielectric(cos_i: np.ndarray, eta: float) -> np.ndarray:
+    """Unpolarised Fresnel reflectance entering a dielectric of relative
+    index `eta` from outside (pbrt-v4 util/scattering.h FrDielectric)."""
+    sin2_t = (1 - cos_i ** 2) / eta ** 2
+    cos_t = np.sqrt(np.maximum(0.0, 1 - sin2_t))
+    r_parl = (eta * cos_i - cos_t) / (eta * cos_i + cos_t)
+    r_perp = (cos_i - eta * cos_t) / (cos_i + eta * cos_t)
+    return (r_parl ** 2 + r_perp ** 2) / 2
+
+
+def _coat_attenuated_diffuse(m: M.CoatedDiffuse):
+    """The Lambertian albedo that a diffuse base `m.diffuse` under a smooth
+    dielectric coat shows at normal incidence, for pbrt-v3 uber's Kd.
+
+    pbrt-v4 coateddiffuse (materials.h, bxdfs.h LayeredBxDF) refracts light
+    into the layer, bounces it between the base and the coat (total internal
+    reflection included) and attenuates each pass through the layer by
+    exp(-thickness/|cos|). Summing those bounces for a Lambertian base of
+    albedo rho: A = (1 - F(0)) * rho' * (1 - r_i) / (1 - rho' * r_i), with r_i
+    the coat's hemispherical reflectance seen from inside,
+    1 - (1 - r_e) / eta^2 (r_e: the cosine-weighted mean of F from outside),
+    and rho' = rho * exp(-4 thickness) (two diffuse passes of mean path
+    2 thickness). Mitsuba's plastic (Mitsuba 3 src/bsdfs/plastic.cpp, with
+    `nonlinear` false, the default) divides by 1 - r_i instead of
+    1 - rho * r_i and has no layer: A = (1 - F(0)) * rho. pbrt-v3 uber
+    (materials/uber.cpp) adds Kd / pi to the coat's reflection unattenuated,
+    so Kd = A is the closest pbrt-v3 form; the angular shape of the coupling
+    is not kept. A texture is returned unchanged (the factor depends on rho
+    non-linearly)."""
+    rho = m.diffuse
+    if isinstance(rho, T.TextureRef) or not isinstance(rho, (int, float, RGB)):
+        return rho
+    eta = _scalar_eta(m.eta)
+    thickness = float(m.thickness) if isinstance(m.thickness, (int, float)) else 0.01
+    mu = (np.arange(256) + 0.5) / 256  # midpoint rule over cos theta
+    r_e = float(np.sum(_fresnel_dielectric(mu, eta) * 2 * mu) / 256)
+    r_i = 1 - (1 - r_e) / eta ** 2
+    f0 = float(_fresnel_dielectric(np.array(1.0), eta))
+    loss = math.exp(-4 * thickness)
+
+    def albedo(x: float) -> float:
+        if m.model == "mitsuba-plastic":
+            return (1 - f0) * x
+        x = x * loss
+        return (1 - f0) * x * (1 - r_i) / (1 - x * r_i)
+
+    if isinstance(rho, RGB):
+        return RGB(albedo(rho.r), albedo(rho.g), albedo(rho.b))
+    return albedo(float(rho))
+
+
 def _is_one(v) -> bool:
     return (isinstance(v, (int, float)) and v == 1.0) or (isinstance(v, RGB) and v == RGB(1, 1, 1))
 
@@ -1249,6 +1350,11 @@ def _raw_param(key: str, values, v4: bool = True) -> str:
 
 def write(scene: Scene, out: Output, version: str, diagnostics: Diagnostics, main_name: str = "scene.pbrt") -> str:
     """Write `scene` as `main_name` into `out`; returns the main file's name."""
+    if any(isinstance(x, (L.SunLight, L.SkyLight)) for x in scene.lights):
+        # pbrt has no sun or sky light; the baking pass (and its sky model
+        # tables) is imported only when a scene needs it: start-up time.
+        from ...passes.sky import bake_sky_lights
+        scene = bake_sky_lights(scene, diagnostics, target=version)
     w = _Writer(scene, out, version, diagnostics, main_name)
     text = w.run()
     out.write_text(main_name, text)

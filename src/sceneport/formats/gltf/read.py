@@ -1,0 +1,681 @@
+"""glTF 2.0 importer (.gltf with external or data-URI buffers, .glb).
+
+A small hand-written reader: the format is JSON plus binary buffers read with
+numpy (Khronos glTF 2.0 specification, sections cited as "spec 3.x"). The JSON
+goes through the Tungsten package's position-keeping parser, so errors and
+unused keys of the parts we lower carry line:col (for .glb, of its JSON
+chunk).
+
+Conventions mapped to the canonical model:
+- World space kept as authored (glTF: +y up, right-handed, metres).
+- Node transforms: `matrix` (column-major) or T * R * S (spec 3.5.3).
+- uv: glTF (0, 0) is the top-left of an image (spec 3.7.2.1); canonical is
+  the bottom-left, so v is flipped on read.
+- Cameras look down their local -z with +y up and +x right (spec 3.10.1);
+  canonical cameras look down +z with +x right: camera-to-world is
+  node * diag(1, 1, -1). `yfov` is vertical, in radians.
+- Materials: metallic-roughness becomes `Principled` (base colour, metallic,
+  perceptual roughness, eta from KHR_materials_ior, spec_trans from
+  KHR_materials_transmission); emission from `emissiveFactor` times
+  KHR_materials_emissive_strength on the shapes that use the material.
+- KHR_lights_punctual: point and spot in candela, directional in lux, taken
+  as the renderer's intensity and irradiance numbers (1 cd -> intensity 1),
+  with a note: renderers have no photometric units.
+"""
+
+from __future__ import annotations
+
+import atexit
+import base64
+import math
+import os
+import shutil
+import struct
+import tempfile
+import urllib.parse
+
+import numpy as np
+
+from ...diagnostics import Diagnostics, SceneError, SourceLoc
+from ...scene import camera as cam
+from ...scene import lights as L
+from ...scene import materials as M
+from ...scene import shapes as S
+from ...scene import textures as T
+from ...scene.scene import Scene
+from ...scene.spectra import RGB
+from ..jsonloc import JObject, parse
+
+FORMAT = "gltf"
+_COMPONENTS = {5120: "i1", 5121: "u1", 5122: "<i2", 5123: "<u2", 5125: "<u4", 5126: "<f4"}
+_NORMALIZE = {5120: 127.0, 5121: 255.0, 5122: 32767.0, 5123: 65535.0}
+_WIDTH = {"SCALAR": 1, "VEC2": 2, "VEC3": 3, "VEC4": 4, "MAT2": 4, "MAT3": 9, "MAT4": 16}
+_EXTENSIONS = {"KHR_materials_emissive_strength", "KHR_materials_ior", "KHR_materials_transmission",
+               "KHR_lights_punctual"}
+_IGNORED = ("extras", "name")  # free-form data and names: consumed without meaning
+
+
+def _quat_matrix(q) -> np.ndarray:
+    x, y, z, w = q
+    return np.array([
+        [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+        [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+        [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+    ])
+
+
+class _Reader:
+    def __init__(self, path: str, diagnostics: Diagnostics):
+        self.path = path
+        self.diags = diagnostics
+        self.base_dir = os.path.dirname(os.path.abspath(path))
+        self.scene = Scene(base_dir=self.base_dir, source_format=FORMAT, diagnostics=diagnostics)
+        self.scene.source_files.append(os.path.abspath(path))
+        self.objects: list[JObject] = []
+        self._seen: set[int] = set()  # ids of array elements already taken
+        self.glb_bin: bytes | None = None
+        self.buffers: dict[int, bytes] = {}
+        self.material_names: dict[int, str] = {}
+        self.material_emission: dict[int, object] = {}
+        self.texture_names: dict[tuple, str] = {}
+        self.embedded_dir: str | None = None
+
+    # ------------------------------------------------------------ helpers
+    def loc(self, o, key: str | None = None) -> SourceLoc:
+        """Where `key`'s value starts in `o` (or `o` itself)."""
+        if isinstance(o, JObject):
+            return self.lines.loc(o.value_pos.get(key, o.pos) if key else o.pos)
+        return self.lines.loc(getattr(o, "pos", 0))
+
+    def obj(self, v, what: str, where: SourceLoc) -> JObject:
+        if not isinstance(v, JObject):
+            raise SceneError(f"{what}: expected an object", where)
+        self.objects.append(v)
+        for k in _IGNORED:
+            v.take(k)
+        return v
+
+    def item(self, root_key: str, index, where: SourceLoc) -> JObject:
+        arr = self.root.get(root_key)
+        self.root.take(root_key)
+        if not isinstance(index, int) or isinstance(index, bool) or not isinstance(arr, list) \
+                or not 0 <= index < len(arr):
+            raise SceneError(f"{root_key}[{index}] does not exist", where)
+        o = arr[index]
+        if not isinstance(o, JObject):
+            raise SceneError(f"{root_key}[{index}]: expected an object", where)
+        if id(o) not in self._seen:
+            self._seen.add(id(o))
+            self.obj(o, root_key, where)
+        return o
+
+    def floats(self, o: JObject, key: str, n: int, default):
+        v = o.take(key)
+        if v is None:
+            return default
+        if not isinstance(v, list) or len(v) != n or not all(isinstance(x, (int, float)) for x in v):
+            raise SceneError(f"\"{key}\": expected {n} numbers", self.loc(o, key))
+        return [float(x) for x in v]
+
+    def number(self, o: JObject, key: str, default: float) -> float:
+        v = o.take(key)
+        if v is None:
+            return default
+        if isinstance(v, bool) or not isinstance(v, (int, float)):
+            raise SceneError(f"\"{key}\": expected a number", self.loc(o, key))
+        return float(v)
+
+    def extensions(self, o: JObject) -> dict:
+        ext = o.take("extensions")
+        if ext is None:
+            return {}
+        ext = self.obj(ext, "extensions", self.loc(o, "extensions"))
+        out = {}
+        for k in list(ext):
+            if k in _EXTENSIONS:
+                out[k] = self.obj(ext.take(k), k, self.loc(ext, k))
+            else:
+                ext.take(k)
+                self.diags.add("unsupported", f"extension {k} is not read", self.loc(ext, k), formats=(FORMAT,))
+        return out
+
+    # ------------------------------------------------------------ files and buffers
+    def load(self) -> None:
+        try:
+            with open(self.path, "rb") as f:
+                data = f.read()
+        except OSError as e:
+            raise SceneError(f"cannot read '{self.path}': {e.strerror}") from None
+        if data[:4] == b"glTF":
+            data = self._glb(data)
+        try:
+            text = data.decode("utf-8")
+        except UnicodeDecodeError as e:
+            raise SceneError(f"file is not valid UTF-8 (byte 0x{data[e.start]:02x})",
+                             SourceLoc(self.path, data.count(b"\n", 0, e.start) + 1, 1)) from None
+        doc, self.lines, dups = parse(text, self.path)
+        for off, key in dups:
+            self.diags.add("duplicate", f"key \"{key}\" given twice; the first is used", self.lines.loc(off),
+                           formats=(FORMAT,))
+        self.root = self.obj(doc, "glTF document", self.lines.loc(0))
+
+    def _glb(self, data: bytes) -> bytes:
+        # spec 4.4: 12-byte header, then chunks (length, type, data); JSON first
+        if len(data) < 20:
+            raise SceneError("truncated .glb header", SourceLoc(self.path))
+        magic, version, length = struct.unpack_from("<4sII", data, 0)
+        if version != 2:
+            raise SceneError(f".glb version {version}: only glTF 2.0 is read", SourceLoc(self.path))
+        off, json_chunk = 12, None
+        while off + 8 <= min(length, len(data)):
+            clen, ctype = struct.unpack_from("<II", data, off)
+            chunk = data[off + 8:off + 8 + clen]
+            if len(chunk) != clen:
+                raise SceneError(f"truncated .glb chunk at byte {off}", SourceLoc(self.path))
+            if ctype == 0x4E4F534A:
+                json_chunk = chunk
+            elif ctype == 0x004E4942 and self.glb_bin is None:
+                self.glb_bin = chunk
+            off += 8 + clen
+        if json_chunk is None:
+            raise SceneError(".glb without a JSON chunk", SourceLoc(self.path))
+        return json_chunk.rstrip(b" \x00")
+
+    def uri_bytes(self, uri: str, where: SourceLoc) -> tuple[bytes, str | None]:
+        """The bytes of a URI (data: or a relative file) and the file's path."""
+        if uri.startswith("data:"):
+            head, _, payload = uri.partition(",")
+            if not head.endswith(";base64"):
+                raise SceneError("data URI without base64 encoding", where)
+            try:
+                return base64.b64decode(payload, validate=True), None
+            except ValueError:
+                raise SceneError("malformed base64 in data URI", where) from None
+        rel = urllib.parse.unquote(uri)
+        full = os.path.join(self.base_dir, rel)
+        if not os.path.exists(full):
+            raise SceneError(f"file not found: '{rel}'", where)
+        self.scene.source_files.append(os.path.abspath(full))
+        with open(full, "rb") as f:
+            return f.read(), full
+
+    def buffer(self, index: int, where: SourceLoc) -> bytes:
+        if index not in self.buffers:
+            b = self.item("buffers", index, where)
+            uri = b.take("uri")
+            length = int(self.number(b, "byteLength", 0))
+            if uri is None:
+                if self.glb_bin is None:
+                    raise SceneError(f"buffers[{index}] has no uri and there is no .glb binary chunk", where)
+                data = self.glb_bin
+            else:
+                data, _ = self.uri_bytes(uri, self.loc(b, "uri"))
+            if len(data) < length:
+                raise SceneError(f"buffers[{index}]: {len(data)} bytes, byteLength says {length}", self.loc(b))
+            self.buffers[index] = data
+        return self.buffers[index]
+
+    def view_bytes(self, index: int, where: SourceLoc) -> tuple[bytes, int, int | None]:
+        v = self.item("bufferViews", index, where)
+        buf = self.buffer(int(self.number(v, "buffer", -1)), self.loc(v, "buffer"))
+        off = int(self.number(v, "byteOffset", 0))
+        length = int(self.number(v, "byteLength", 0))
+        stride = v.take("byteStride")
+        v.take("target")
+        if off + length > len(buf):
+            raise SceneError(f"bufferViews[{index}] runs past the end of its buffer", self.loc(v))
+        return buf[off:off + length], length, stride
+
+    def accessor(self, index, where: SourceLoc) -> np.ndarray:
+        """spec 3.6.2: typed elements of a buffer view, strided, optionally
+        normalised; shape (count, width)."""
+        a = self.item("accessors", index, where)
+        ctype = a.take("componentType")
+        if ctype not in _COMPONENTS:
+            raise SceneError(f"accessors[{index}]: unknown componentType {ctype}", self.loc(a, "componentType"))
+        atype = a.take("type")
+        if atype not in _WIDTH:
+            raise SceneError(f"accessors[{index}]: unknown type {atype!r}", self.loc(a, "type"))
+        count = int(self.number(a, "count", 0))
+        width = _WIDTH[atype]
+        normalized = a.take("normalized", False)
+        a.take("min"), a.take("max")
+        dt = np.dtype(_COMPONENTS[ctype])
+        if "sparse" in a:
+            a.take("sparse")
+            raise SceneError(f"accessors[{index}]: sparse accessors are not supported yet", self.loc(a, "sparse"))
+        if "bufferView" not in a:
+            out = np.zeros((count, width), dt)  # spec: all zeros without a view
+        else:
+            data, length, stride = self.view_bytes(a.take("bufferView"), self.loc(a, "bufferView"))
+            off = int(self.number(a, "byteOffset", 0))
+            elem = dt.itemsize * width
+            stride = stride or elem
+            need = off + stride * (count - 1) + elem if count else 0
+            if need > length:
+                raise SceneError(f"accessors[{index}]: {count} elements do not fit in their buffer view",
+                                 self.loc(a))
+            raw = np.frombuffer(data, np.uint8, need - off, off) if count else np.zeros(0, np.uint8)
+            if stride == elem:
+                out = raw.view(dt).reshape(count, width)
+            else:
+                rows = np.lib.stride_tricks.as_strided(raw, (count, elem), (stride, 1))
+                out = np.ascontiguousarray(rows).view(dt).reshape(count, width)
+        if normalized and ctype in _NORMALIZE:
+            out = np.maximum(out.astype(np.float64) / _NORMALIZE[ctype], -1.0)
+        return out
+
+    # ------------------------------------------------------------ textures and materials
+    def texture(self, info, what: str, encoding: str, kind: str = "spectrum") -> T.TextureRef | None:
+        if info is None:
+            return None
+        ti = self.obj(info, what, self.lines.loc(getattr(info, "pos", 0)))
+        index = ti.take("index")
+        texcoord = ti.take("texCoord", 0)
+        ti.take("scale"), ti.take("strength")
+        if texcoord != 0:
+            self.diags.add("approximated", f"{what}: texCoord {texcoord} read as TEXCOORD_0", self.loc(ti, "texCoord"),
+                           formats=(FORMAT,))
+        if "extensions" in ti:
+            ext = self.obj(ti.take("extensions"), "extensions", self.loc(ti, "extensions"))
+            for k in list(ext):
+                ext.take(k)
+                self.diags.add("approximated" if k == "KHR_texture_transform" else "unsupported",
+                               f"{what}: texture extension {k} dropped", self.loc(ext, k), formats=(FORMAT,))
+        key = (index, encoding, kind)
+        if key in self.texture_names:
+            return T.TextureRef(self.texture_names[key])
+        t = self.item("textures", index, self.loc(ti, "index"))
+        source = t.take("source")
+        if source is None:
+            raise SceneError(f"textures[{index}] has no source image", self.loc(t))
+        img = self.item("images", source, self.loc(t, "source"))
+        filename = self.image_file(img, source)
+        tex = T.ImageTexture(name=f"texture-{index}-{encoding}" + ("" if kind == "spectrum" else f"-{kind}"),
+                             kind=kind, filename=filename, encoding=encoding)
+        if "sampler" in t:
+            s = self.item("samplers", t.take("sampler"), self.loc(t, "sampler"))
+            # spec 3.8.4: wrap 10497 repeat (default), 33071 clamp, 33648 mirrored
+            wraps = {s.take("wrapS", 10497), s.take("wrapT", 10497)}
+            if wraps == {33071}:
+                tex.wrap = "clamp"
+            elif wraps != {10497}:
+                self.diags.add("approximated", f"{what}: wrap modes {sorted(wraps)} read as repeat", self.loc(s),
+                               formats=(FORMAT,))
+            if s.take("magFilter") == 9728:
+                tex.filter = "point"
+            s.take("minFilter")
+        self.scene.textures[tex.name] = tex
+        self.texture_names[key] = tex.name
+        return T.TextureRef(tex.name)
+
+    def image_file(self, img: JObject, index: int) -> str:
+        uri = img.take("uri")
+        mime = img.take("mimeType", "")
+        if uri is not None and not uri.startswith("data:"):
+            rel = urllib.parse.unquote(uri)
+            full = os.path.join(self.base_dir, rel)
+            if not os.path.exists(full):
+                raise SceneError(f"image file not found: '{rel}'", self.loc(img, "uri"))
+            self.scene.source_files.append(os.path.abspath(full))
+            return rel
+        # An embedded image (data URI or buffer view) becomes a file so that
+        # writers can copy it like any other image.
+        if uri is not None:
+            data, _ = self.uri_bytes(uri, self.loc(img, "uri"))
+            mime = mime or uri[5:].split(";")[0]
+        else:
+            data, _, _ = self.view_bytes(img.take("bufferView"), self.loc(img, "bufferView"))
+        ext = {"image/png": ".png", "image/jpeg": ".jpg"}.get(mime, ".png")
+        if self.embedded_dir is None:
+            # kept until the process ends, since writers copy images after the read
+            self.embedded_dir = tempfile.mkdtemp(prefix="sceneport-gltf-")
+            atexit.register(shutil.rmtree, self.embedded_dir, True)
+        full = os.path.join(self.embedded_dir, f"image-{index}{ext}")
+        with open(full, "wb") as f:
+            f.write(data)
+        self.diags.add("asset", f"embedded image {index} extracted to {full}", self.loc(img), severity="note",
+                       formats=(FORMAT,))
+        return full
+
+    def material(self, index) -> str:
+        if index is None:
+            # spec 3.9.1: without a material, the default one: base colour 1,
+            # metallic 1, roughness 1
+            name = "gltf-default"
+            self.scene.materials.setdefault(name, M.Principled(name=name, base_color=1.0, metallic=1.0,
+                                                                 roughness=1.0))
+            return name
+        if index in self.material_names:
+            return self.material_names[index]
+        where = self.lines.loc(self.root.pos)
+        m = self.item("materials", index, where)
+        given = m.get("name")
+        name = given if isinstance(given, str) and given and given not in self.scene.materials else f"material-{index}"
+        ext = self.extensions(m)
+        p = M.Principled(name=name)
+        pbr = m.take("pbrMetallicRoughness")
+        base_factor = [1.0, 1.0, 1.0, 1.0]
+        if pbr is not None:
+            pbr = self.obj(pbr, "pbrMetallicRoughness", self.loc(m, "pbrMetallicRoughness"))
+            base_factor = self.floats(pbr, "baseColorFactor", 4, base_factor)
+            metallic = self.number(pbr, "metallicFactor", 1.0)
+            rough = self.number(pbr, "roughnessFactor", 1.0)
+            base_tex = self.texture(pbr.take("baseColorTexture"), f"material '{name}' baseColorTexture", "srgb")
+            if "metallicRoughnessTexture" in pbr:
+                self.texture(pbr.take("metallicRoughnessTexture"), f"material '{name}'", "linear", "float")
+                self.diags.add("approximated", f"material '{name}': metallicRoughnessTexture (channels B and G) "
+                               "dropped; the factors are used", self.loc(pbr, "metallicRoughnessTexture"),
+                               formats=(FORMAT,))
+        else:
+            metallic, rough, base_tex = 1.0, 1.0, None
+        colour = RGB(*base_factor[:3])
+        if base_tex is not None:
+            if base_factor[:3] != [1.0, 1.0, 1.0]:
+                sname = f"{base_tex.name}-scaled"
+                self.scene.textures[sname] = T.ScaleTexture(sname, "spectrum", tex=base_tex, scale=colour)
+                p.base_color = T.TextureRef(sname)
+            else:
+                p.base_color = base_tex
+        else:
+            p.base_color = colour
+        p.metallic, p.roughness = metallic, rough  # perceptual roughness, alpha = r^2 (spec 3.9.2)
+        alpha_mode = m.take("alphaMode", "OPAQUE")
+        m.take("alphaCutoff")
+        if alpha_mode != "OPAQUE" or base_factor[3] != 1.0:
+            self.diags.add("approximated", f"material '{name}': alphaMode {alpha_mode} (alpha {base_factor[3]}) "
+                           "dropped: rendered opaque", self.loc(m, "alphaMode") if "alphaMode" in m else self.loc(m),
+                           formats=(FORMAT,))
+        if not m.take("doubleSided", False):
+            self.diags.add("approximated", f"material '{name}': single-sided in glTF (back faces culled by "
+                           "rasterisers); both sides are shaded", self.loc(m), severity="note", formats=(FORMAT,))
+        if "normalTexture" in m:
+            nt = self.texture(m.take("normalTexture"), f"material '{name}' normalTexture", "linear")
+            p.normal_map = self.scene.textures.pop(nt.name).filename
+            self.texture_names = {k: v for k, v in self.texture_names.items() if v != nt.name}
+        if "occlusionTexture" in m:
+            m.take("occlusionTexture")
+            self.diags.add("dropped", f"material '{name}': occlusionTexture (baked ambient occlusion) dropped: "
+                           "a path tracer computes it", self.loc(m, "occlusionTexture"), severity="note",
+                           formats=(FORMAT,))
+        if "KHR_materials_ior" in ext:
+            p.eta = self.number(ext["KHR_materials_ior"], "ior", 1.5)
+        if "KHR_materials_transmission" in ext:
+            tr = ext["KHR_materials_transmission"]
+            p.spec_trans = self.number(tr, "transmissionFactor", 0.0)
+            if "transmissionTexture" in tr:
+                tr.take("transmissionTexture")
+                self.diags.add("approximated", f"material '{name}': transmissionTexture dropped",
+                               self.loc(tr, "transmissionTexture"), formats=(FORMAT,))
+        emissive = self.floats(m, "emissiveFactor", 3, [0.0, 0.0, 0.0])
+        strength = self.number(ext["KHR_materials_emissive_strength"], "emissiveStrength", 1.0) \
+            if "KHR_materials_emissive_strength" in ext else 1.0
+        if "emissiveTexture" in m:
+            m.take("emissiveTexture")
+            self.diags.add("approximated", f"material '{name}': emissiveTexture dropped; emissiveFactor used",
+                           self.loc(m, "emissiveTexture"), formats=(FORMAT,))
+        if any(emissive):
+            self.material_emission[index] = RGB(*(e * strength for e in emissive))
+        self.scene.materials[name] = p
+        self.material_names[index] = name
+        return name
+
+    # ------------------------------------------------------------ nodes
+    def node_matrix(self, n: JObject) -> np.ndarray:
+        if "matrix" in n:
+            v = self.floats(n, "matrix", 16, None)
+            return np.array(v, dtype=np.float64).reshape(4, 4).T  # column-major (spec 3.5.3)
+        t = self.floats(n, "translation", 3, [0.0, 0.0, 0.0])
+        r = self.floats(n, "rotation", 4, [0.0, 0.0, 0.0, 1.0])
+        s = self.floats(n, "scale", 3, [1.0, 1.0, 1.0])
+        m = np.eye(4)
+        m[:3, :3] = _quat_matrix(r) @ np.diag(s)
+        m[:3, 3] = t
+        return m
+
+    def visit(self, index: int, parent: np.ndarray, where: SourceLoc, path: tuple) -> None:
+        if index in path:
+            raise SceneError(f"nodes[{index}] is its own ancestor", where)
+        n = self.item("nodes", index, where)
+        world = parent @ self.node_matrix(n)
+        name = n.get("name") if isinstance(n.get("name"), str) else f"node-{index}"
+        ext = self.extensions(n)
+        for k in ("weights", "skin"):
+            if k in n:
+                n.take(k)
+                self.diags.add("dropped", f"node '{name}': {k} (animation data) dropped", self.loc(n, k),
+                               formats=(FORMAT,))
+        if "mesh" in n:
+            self.mesh(n.take("mesh"), world, name, self.loc(n, "mesh"))
+        if "camera" in n:
+            self.camera(n.take("camera"), world, name, self.loc(n, "camera"))
+        if "KHR_lights_punctual" in ext:
+            self.light(ext["KHR_lights_punctual"], world, name)
+        for child in n.take("children", []):
+            self.visit(child, world, self.loc(n, "children"), path + (index,))
+
+    def mesh(self, index, world, node_name, where) -> None:
+        mesh = self.item("meshes", index, where)
+        mesh.take("weights")
+        prims = mesh.take("primitives")
+        if not isinstance(prims, list):
+            raise SceneError(f"meshes[{index}] has no primitives", self.loc(mesh))
+        for k, prim in enumerate(prims):
+            p = self.obj(prim, "primitive", self.loc(mesh, "primitives"))
+            mode = p.take("mode", 4)
+            attrs = self.obj(p.take("attributes"), "attributes", self.loc(p))
+            if "POSITION" not in attrs:
+                raise SceneError("primitive without POSITION", self.loc(p, "attributes"))
+            pos = self.accessor(attrs.take("POSITION"), self.loc(attrs, "POSITION")).astype(np.float64)
+            normals = uvs = None
+            if "NORMAL" in attrs:
+                normals = self.accessor(attrs.take("NORMAL"), self.loc(attrs, "NORMAL")).astype(np.float64)
+            if "TEXCOORD_0" in attrs:
+                uvs = self.accessor(attrs.take("TEXCOORD_0"), self.loc(attrs, "TEXCOORD_0")).astype(np.float64)
+                uvs = np.column_stack([uvs[:, 0], 1.0 - uvs[:, 1]])  # top-left origin -> bottom-left
+            for extra in attrs.unused():
+                attrs.take(extra)
+                self.diags.add("dropped", f"mesh {index} primitive {k}: attribute {extra} dropped",
+                               self.loc(attrs, extra), severity="note", formats=(FORMAT,))
+            if "indices" in p:
+                idx = self.accessor(p.take("indices"), self.loc(p, "indices")).reshape(-1).astype(np.int64)
+            else:
+                idx = np.arange(len(pos), dtype=np.int64)
+            if idx.size and (idx.max() >= len(pos) or idx.min() < 0):
+                raise SceneError(f"mesh {index} primitive {k}: index {int(idx.max())} out of range for "
+                                 f"{len(pos)} points", self.loc(p, "indices"))
+            tris = self.triangles(idx, mode, f"mesh {index} primitive {k}", self.loc(p))
+            if tris is None:
+                continue
+            if "targets" in p:
+                p.take("targets")
+                self.diags.add("dropped", "morph targets dropped", self.loc(p), formats=(FORMAT,))
+            self.extensions(p)
+            mat_index = p.take("material")
+            material = self.material(mat_index)
+            shape = S.TriangleMesh(transform=world.copy(), material=material,
+                                   name=node_name if len(prims) == 1 else f"{node_name}-{k}",
+                                   mesh=S.MeshData(positions=pos, indices=tris, normals=normals, uvs=uvs))
+            if mat_index in self.material_emission:
+                shape.emission = L.AreaEmission(radiance=self.material_emission[mat_index])
+            self.scene.shapes.append(shape)
+
+    def triangles(self, idx, mode, what, where):
+        # spec 3.7.2.1 modes: 0 points, 1 lines, 2 loop, 3 strip, 4 triangles, 5 strip, 6 fan
+        if mode == 4:
+            if len(idx) % 3:
+                raise SceneError(f"{what}: {len(idx)} indices is not a multiple of 3", where)
+            return idx.reshape(-1, 3)
+        if mode == 5:
+            n = len(idx) - 2
+            if n <= 0:
+                return None
+            i = np.arange(n)
+            even = (i % 2) == 0
+            a, b, c = idx[i], idx[i + 1], idx[i + 2]
+            return np.column_stack([a, np.where(even, b, c), np.where(even, c, b)])
+        if mode == 6:
+            n = len(idx) - 2
+            if n <= 0:
+                return None
+            return np.column_stack([np.full(n, idx[0]), idx[1:-1], idx[2:]])
+        self.diags.add("dropped", f"{what}: points and lines (mode {mode}) are not surfaces; dropped", where,
+                       formats=(FORMAT,))
+        return None
+
+    def camera(self, index, world, node_name, where) -> None:
+        c = self.item("cameras", index, where)
+        ctype = c.take("type")
+        o = self.scene.options
+        m = world.copy()
+        for col in range(3):
+            m[:3, col] /= np.linalg.norm(m[:3, col]) or 1.0
+        m = m @ np.diag([1.0, 1.0, -1.0, 1.0])  # glTF looks down -z, canonical down +z; +x right in both
+        camera = cam.Camera(transform=m, name=node_name)
+        if ctype == "perspective":
+            p = self.obj(c.take("perspective"), "perspective", self.loc(c, "perspective"))
+            camera.fov = math.degrees(self.number(p, "yfov", math.radians(45.0)))
+            camera.fov_axis = "y"
+            aspect = self.number(p, "aspectRatio", 0.0)
+            camera.near_clip = self.number(p, "znear", 0.01)
+            zfar = self.number(p, "zfar", 0.0)
+            camera.far_clip = zfar or None
+        elif ctype == "orthographic":
+            p = self.obj(c.take("orthographic"), "orthographic", self.loc(c, "orthographic"))
+            xmag, ymag = self.number(p, "xmag", 1.0), self.number(p, "ymag", 1.0)
+            camera.projection = "orthographic"
+            camera.screen_window = (-xmag, xmag, -ymag, ymag)
+            aspect = xmag / ymag if ymag else 0.0
+            camera.near_clip = self.number(p, "znear", 0.01)
+            camera.far_clip = self.number(p, "zfar", 0.0) or None
+        else:
+            raise SceneError(f"unknown camera type {ctype!r}", self.loc(c, "type"))
+        if self.have_camera:
+            self.diags.add("dropped", f"camera of node '{node_name}' ignored: the first camera is used",
+                           self.loc(c), formats=(FORMAT,))
+            return
+        self.have_camera = True
+        o.camera = camera
+        if aspect > 0:
+            o.film.width, o.film.height = 640, max(1, round(640 / aspect))
+
+    def light(self, ext: JObject, world, node_name) -> None:
+        index = ext.take("light")
+        lights = self.lights_ext.get("lights") if self.lights_ext is not None else None
+        if not isinstance(lights, list) or not isinstance(index, int) or not 0 <= index < len(lights):
+            raise SceneError(f"KHR_lights_punctual light {index} does not exist", self.loc(ext, "light"))
+        li = self.obj(lights[index], "light", self.loc(ext, "light"))
+        ltype = li.take("type")
+        colour = RGB(*self.floats(li, "color", 3, [1.0, 1.0, 1.0]))
+        intensity = self.number(li, "intensity", 1.0)
+        value = colour.scaled(intensity)
+        if "range" in li:
+            li.take("range")
+            self.diags.add("dropped", f"light '{node_name}': range (a rasteriser cut-off) dropped",
+                           self.loc(li, "range"), severity="note", formats=(FORMAT,))
+        frame = world.copy()
+        for col in range(3):
+            frame[:3, col] /= np.linalg.norm(frame[:3, col]) or 1.0
+        # glTF lights point down their local -z; canonical spot and distant
+        # lights along +z: a half turn about x.
+        aim = frame @ np.diag([1.0, -1.0, -1.0, 1.0])
+        if ltype == "point":
+            light = L.PointLight(name=node_name, transform=frame, intensity=value)
+        elif ltype == "spot":
+            spot = self.obj(li.take("spot"), "spot", self.loc(li, "spot")) if "spot" in li else JObject(0)
+            inner = self.number(spot, "innerConeAngle", 0.0)
+            outer = self.number(spot, "outerConeAngle", math.pi / 4)
+            light = L.SpotLight(name=node_name, transform=aim, intensity=value, cone_angle=math.degrees(outer),
+                                cone_delta=math.degrees(outer - inner), falloff="smoothstep")
+        elif ltype == "directional":
+            light = L.DistantLight(name=node_name, transform=aim, irradiance=value)
+        else:
+            raise SceneError(f"unknown light type {ltype!r}", self.loc(li, "type"))
+        self.diags.add("approximated", f"light '{node_name}': {'lux' if ltype == 'directional' else 'candela'} "
+                       "taken as the renderer's unit (1 cd -> intensity 1)", self.loc(li), severity="note",
+                       formats=(FORMAT,))
+        self.scene.lights.append(light)
+
+    # ------------------------------------------------------------ defaults
+    def default_camera(self) -> None:
+        """Frames every mesh from the +z side (glTF's front), 45 degrees vertical."""
+        lo, hi = np.full(3, np.inf), np.full(3, -np.inf)
+        for s in self.scene.shapes:
+            p = np.asarray(s.mesh.positions, float) @ s.transform[:3, :3].T + s.transform[:3, 3]
+            if len(p):
+                lo, hi = np.minimum(lo, p.min(0)), np.maximum(hi, p.max(0))
+        if not np.all(np.isfinite(lo)):
+            lo, hi = -np.ones(3), np.ones(3)
+        centre, radius = (lo + hi) / 2, max(float(np.linalg.norm(hi - lo)) / 2, 1e-3)
+        fov = 45.0
+        dist = radius / math.sin(math.radians(fov) / 2)
+        m = np.eye(4)
+        m[:3, 2] = [0.0, 0.0, -1.0]  # looks down world -z
+        m[:3, 3] = centre + np.array([0.0, 0.0, dist])
+        self.scene.options.camera = cam.Camera(transform=m, fov=fov, fov_axis="y", name="default")
+        self.diags.add("approximated", "the file has no camera: a default one looks at the whole scene "
+                       "from +z (45 degrees vertical)", self.lines.loc(0), formats=(FORMAT,))
+
+    # ------------------------------------------------------------ driver
+    def read(self) -> Scene:
+        self.load()
+        r = self.root
+        asset = self.obj(r.take("asset"), "asset", self.loc(r, "asset")) if "asset" in r else None
+        if asset is None:
+            raise SceneError("not a glTF file: no \"asset\"", self.lines.loc(0))
+        version = str(asset.take("version", ""))
+        if not version.startswith("2."):
+            raise SceneError(f"glTF version {version!r}: only 2.x is read", self.loc(asset, "version"))
+        for k in ("generator", "copyright", "minVersion"):
+            asset.take(k)
+        required = r.take("extensionsRequired", [])
+        for e in required:
+            if e not in _EXTENSIONS:
+                raise SceneError(f"required extension {e} is not supported", self.loc(r, "extensionsRequired"))
+        r.take("extensionsUsed")
+        root_ext = self.extensions(r)
+        self.lights_ext = root_ext.get("KHR_lights_punctual")
+        if self.lights_ext is not None:
+            self.lights_ext.take("lights")
+        self.have_camera = False
+        scenes = r.take("scenes")
+        index = r.take("scene", 0)
+        if isinstance(scenes, list) and scenes:
+            if not isinstance(index, int) or not 0 <= index < len(scenes):
+                raise SceneError(f"scenes[{index}] does not exist", self.loc(r, "scene"))
+            sc = self.obj(scenes[index], "scene", self.loc(r, "scenes"))
+            roots = sc.take("nodes", [])
+            for i, other in enumerate(scenes):
+                if i != index:
+                    self.diags.add("dropped", f"scenes[{i}] is not the default scene; not read",
+                                   self.loc(r, "scenes"), formats=(FORMAT,))
+        else:
+            nodes = r.get("nodes") or []
+            children = {c for n in nodes if isinstance(n, JObject) for c in n.get("children", [])}
+            roots = [i for i in range(len(nodes)) if i not in children]
+        for k in ("animations", "skins"):
+            if k in r:
+                r.take(k)
+                self.diags.add("dropped", f"{k} dropped (a still scene is read)", self.loc(r, k), formats=(FORMAT,))
+        for i in roots:
+            self.visit(i, np.eye(4), self.loc(r, "scenes" if scenes else "nodes"), ())
+        if not self.have_camera:
+            self.default_camera()
+        if not self.scene.lights and not any(s.emission for s in self.scene.shapes):
+            self.scene.lights.append(L.EnvironmentLight(name="default", radiance=1.0))
+            self.diags.add("approximated", "the file has no light: a uniform white environment of radiance 1 "
+                           "is added", self.lines.loc(0), formats=(FORMAT,))
+        o = self.scene.options
+        o.integrator.kind, o.integrator.max_depth = "path", 8
+        for obj in self.objects:
+            for k in obj.unused():
+                if k in ("accessors", "bufferViews", "buffers", "images", "samplers", "textures", "materials",
+                         "meshes", "cameras", "nodes"):
+                    continue  # arrays: their elements are reported when used
+                self.diags.add("unused-parameter", f"\"{k}\" is not used", self.lines.loc(obj.key_pos[k]),
+                               formats=(FORMAT,))
+        return self.scene
+
+
+def read(path: str, diagnostics: Diagnostics | None = None) -> Scene:
+    return _Reader(path, diagnostics if diagnostics is not None else Diagnostics()).read()

@@ -1,0 +1,887 @@
+"""Mitsuba 0.x and 2.x/3.x reader: the plugin tree of xml.py lowered to the
+canonical Scene.
+
+Semantics come from the renderers' sources (mitsuba3 src/<family>/<plugin>.cpp;
+0.6 src/<family>/<plugin>.cpp where it differs) and /work/shared/docs/FORMAT-FACTS.md.
+Each plugin's file version decides its defaults (0.6 conductor copper, 3 mirror).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+
+import numpy as np
+
+from ...diagnostics import Diagnostics, SceneError, SourceLoc
+from ...scene import camera as cam
+from ...scene import lights as L
+from ...scene import materials as M
+from ...scene import media as MD
+from ...scene import shapes as S
+from ...scene import textures as T
+from ...scene.scene import Scene
+from ...scene.spectra import RGB, Blackbody, NamedSpectrum, SampledSpectrum
+from . import xml as X
+from .bsdfs import BsdfLowering, scaled
+from .presets import KNOWN
+
+# The camera mirror: Mitsuba's camera +x is image left, the canonical one image
+# right (FORMAT-FACTS "Camera"; mitsuba3 render/sensor.h scales x by -0.5).
+MIRROR_X = np.diag([-1.0, 1.0, 1.0, 1.0])
+# Mitsuba envmap light space (+y up, u = atan2(x, -z)) to the canonical (pbrt)
+# one: canonical T = M @ A.T (FORMAT-FACTS "Environment maps", verified by rendering).
+ENV_A = np.array([[0.0, 0.0, -1.0, 0.0], [1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0], [0.0, 0.0, 0.0, 1.0]])
+D65 = NamedSpectrum("stdillum-D65")
+EIGHT_BIT = (".png", ".jpg", ".jpeg", ".bmp", ".tga", ".ppm")
+
+
+class _Reader(BsdfLowering):
+    def __init__(self, path: str, diags: Diagnostics, defines: dict[str, str] | None):
+        self.path = path
+        self.diags = diags
+        self.defines = defines
+        self.scene = Scene()
+        self.mat_cache: dict[int, str] = {}
+        self.tex_cache: dict[int, str] = {}
+        self.med_cache: dict[int, str] = {}
+        self.group_names: dict[int, str] = {}
+        self.mask_alpha: dict[str, object] = {}  # material name -> opacity, for shapes using a mask bsdf
+        self.seen: dict[int, X.Plugin] = {}  # every plugin lowered, in order, for the unused report
+        self.counter = 0
+        self.fmt = "mitsuba-3"
+
+    # ------------------------------------------------------------------ helpers
+
+    def warn(self, code, message, loc, severity="warning"):
+        self.diags.add(code, message, loc, severity, (self.fmt,))
+
+    def find(self, name: str, loc: SourceLoc) -> str | None:
+        folders = [os.path.dirname(loc.file)] + self.doc.search_paths + [self.doc.main_dir]
+        return X._find(name, folders)
+
+    def resolve(self, name: str, loc: SourceLoc) -> str:
+        full = self.find(name, loc)
+        if full is None:
+            raise SceneError(f"file not found: '{name}'", loc)
+        return full
+
+    def fresh(self, stem: str) -> str:
+        self.counter += 1
+        return f"{stem}-{self.counter}"
+
+    def visit(self, p: X.Plugin):
+        self.seen.setdefault(id(p), p)
+
+    def keep_all(self, p: X.Plugin) -> dict:
+        """Every property of a plugin the model keeps as unknown, in Mitsuba's vocabulary."""
+        params = {}
+        for name, pr in p.props.items():
+            pr.used = True
+            v = pr.value
+            if pr.kind == "plugin":
+                v = f"<{v.tag} {v.type}>"
+            elif pr.kind == "spectrum":
+                v = v[0]
+            elif isinstance(v, np.ndarray):
+                v = v.tolist()
+            params[f"{pr.kind} {name}"] = v
+        for i in range(len(p.children)):
+            p.child_used[i] = True
+        return params
+
+    def check_known(self, p: X.Plugin):
+        if p.type not in KNOWN.get(p.tag, ()):
+            raise SceneError(f"unknown {p.tag} plugin '{p.type}'", p.loc)
+
+    def unknown(self, p: X.Plugin, what: str):
+        self.warn("unknown-type", f"{p.tag} '{p.type}' has no canonical meaning; kept as unknown ({what})", p.loc)
+        return self.keep_all(p)
+
+    # ------------------------------------------------------------------ values
+
+    def spectrum_of(self, p: X.Plugin, name: str, default, light=False):
+        """(value, factor): a float, RGB or spectrum, and a scale to apply
+        (a 0.x <blackbody scale>, or a <spectrum type> plugin's scale)."""
+        pr = p.get(name)
+        if pr is None:
+            return default, 1.0
+        if pr.kind in ("float", "integer"):
+            return float(pr.value), 1.0
+        if pr.kind == "rgb":
+            return pr.value, 1.0
+        if pr.kind == "spectrum":
+            return pr.value
+        if pr.kind == "plugin" and pr.value.tag == "spectrum":
+            return self.spectrum_plugin(pr.value)
+        raise SceneError(f"{p.tag} '{p.type}': property '{pr.written}' must be a colour or spectrum, "
+                         f"found <{pr.kind}>", pr.loc)
+
+    def spectrum_plugin(self, s: X.Plugin):
+        self.visit(s)
+        self.check_known(s)
+        if s.type == "blackbody":
+            return Blackbody(s.float("temperature", 6504.0), "none"), s.float("scale", 1.0)
+        if s.type == "d65":
+            return NamedSpectrum("stdillum-D65"), s.float("scale", 1.0)
+        if s.type == "uniform":
+            return s.float("value", 1.0), 1.0
+        if s.type == "srgb":
+            c = s.get("color", ("rgb",))
+            return (c.value if c else RGB(1, 1, 1)), 1.0
+        if s.type == "irregular":
+            lam = X._floats(s.string("wavelengths", ""), X.Element("spectrum", {}, s.loc), "wavelengths")
+            val = X._floats(s.string("values", ""), X.Element("spectrum", {}, s.loc), "values")
+            return SampledSpectrum(tuple(lam), tuple(val)), 1.0
+        if s.type == "regular":
+            lo, hi = s.float("wavelength_min", 360.0), s.float("wavelength_max", 830.0)
+            val = X._floats(s.string("values", ""), X.Element("spectrum", {}, s.loc), "values")
+            lam = np.linspace(lo, hi, len(val)).tolist()
+            return SampledSpectrum(tuple(lam), tuple(val)), 1.0
+        self.warn("approximated", f"spectrum '{s.type}' is read as 1", s.loc)
+        self.keep_all(s)
+        return 1.0, 1.0
+
+    def value(self, p: X.Plugin, name: str, default, kind="spectrum", owner=""):
+        """A material/texture parameter: a value, or a TextureRef."""
+        pr = p.props.get(name)
+        if pr is not None and pr.kind == "plugin" and pr.value.tag == "texture":
+            pr.used = True
+            return T.TextureRef(self.texture(pr.value, kind, f"{owner or p.id or p.type}.{name}"))
+        if pr is not None and pr.kind == "plugin" and pr.value.tag == "volume":
+            pr.used = True
+            v = pr.value
+            self.visit(v)
+            if v.type in ("constvolume", "const"):
+                return self.value(v, "value", 1.0, kind)
+            self.keep_all(v)
+            self.warn("approximated", f"a '{v.type}' volume as a surface value is read as {default}", pr.loc)
+            return default
+        v, factor = self.spectrum_of(p, name, default)
+        if factor != 1.0:
+            v = scaled(v, factor)
+            if v is None:
+                self.warn("approximated", f"'{name}': a scaled spectrum is kept without its scale {factor}", pr.loc)
+                v, _ = self.spectrum_of(p, name, default)
+        if kind == "float" and isinstance(v, RGB):
+            if not (v.r == v.g == v.b):
+                self.warn("approximated", f"'{name}': a colour where a float is expected; its mean is used", pr.loc)
+            v = (v.r + v.g + v.b) / 3
+        return v
+
+    # --------------------------------------------------------------- textures
+
+    def texture(self, t: X.Plugin, kind: str, hint: str) -> str:
+        key = id(t)
+        if key in self.tex_cache:
+            return self.tex_cache[key]
+        self.visit(t)
+        self.check_known(t)
+        name = t.id or hint
+        while name in self.scene.textures:
+            name = self.fresh(hint)
+        self.tex_cache[key] = name
+        if t.type == "bitmap":
+            fn = t.string("filename")
+            if fn is None:
+                raise SceneError("texture 'bitmap' needs <string name=\"filename\">", t.loc)
+            full = self.find(fn, t.props["filename"].loc)
+            if full is None:
+                self.warn("missing-file", f"image texture file not found: '{fn}'", t.props["filename"].loc)
+            else:
+                self.scene.source_files.append(full)
+                fn = full
+            ext = os.path.splitext(fn)[1].lower()
+            # mitsuba3 bitmap.cpp: 8-bit images are sRGB-decoded unless `raw`;
+            # 0.6 bitmap.cpp: `gamma` overrides (0 or absent: from the file).
+            raw = t.bool("raw", False)
+            encoding = "srgb" if ext in EIGHT_BIT and not raw else "linear"
+            gamma = t.float("gamma")
+            if gamma is not None and gamma not in (0.0,):
+                encoding = "srgb" if gamma == -1 else f"gamma {gamma:g}"
+            # mitsuba3 bitmap.cpp: bilinear; 0.6 bitmap.cpp: ewa, max anisotropy 20.
+            filt = t.string("filter_type", "ewa" if t.v06 else "bilinear").lower()
+            filt = {"nearest": "point", "bilinear": "bilinear", "ewa": "ewa", "trilinear": "trilinear"}.get(filt, filt)
+            wrap = t.string("wrap_mode", "repeat").lower()
+            for extra in ("wrap_mode_u", "wrap_mode_v"):
+                if t.has(extra):
+                    wrap = t.string(extra).lower()
+            wrap = {"repeat": "repeat", "clamp": "clamp", "mirror": "repeat", "zero": "black", "one": "clamp"}.get(wrap, wrap)
+            if wrap == "repeat" and t.props.get("wrap_mode") and t.props["wrap_mode"].value.lower() == "mirror":
+                self.warn("approximated", "wrap mode 'mirror' read as repeat", t.props["wrap_mode"].loc)
+            aniso = t.float("max_anisotropy", 20.0 if t.v06 else 8.0)
+            for option in ("accel", "cache", "format"):  # acceleration and file-cache choices, not appearance
+                if t.has(option):
+                    t.get(option)
+            channel = None
+            if t.has("channel"):  # 0.6 bitmap.cpp: one channel of the image as a float texture
+                ch = t.string("channel").lower()
+                channel = {"r": "red", "g": "green", "b": "blue", "a": "alpha"}.get(ch)
+                if channel is None:
+                    self.warn("dropped", f"bitmap channel '{ch}' is not kept; the texture's mean is used",
+                              t.props["channel"].loc)
+            tex = T.ImageTexture(name, kind, filename=fn, encoding=encoding, mapping=self.uv_mapping(t, False),
+                                 filter=filt, wrap=wrap, max_anisotropy=aniso, channel=channel)
+        elif t.type == "checkerboard":
+            a = self.value(t, "color0", 0.4, kind, name)
+            b = self.value(t, "color1", 0.2, kind, name)
+            tex = T.CheckerboardTexture(name, kind, tex1=a, tex2=b, mapping=self.uv_mapping(t, True))
+        elif t.type == "scale":  # 0.6 scale texture: `scale` times a nested texture
+            inner = [c for c in t.child_plugins("texture")]
+            sub = self.value(t, "texture", 1.0, kind, name) if t.has("texture") else (
+                T.TextureRef(self.texture(inner[0], kind, name + ".texture")) if inner else 1.0)
+            tex = T.ScaleTexture(name, kind, tex=sub, scale=t.float("scale", 1.0))
+        else:
+            tex = T.ProceduralTexture(name, kind, type=t.type, source_format=self.fmt,
+                                      params=self.unknown(t, "procedural texture"))
+        self.scene.textures[name] = tex
+        return name
+
+    def uv_mapping(self, t: X.Plugin, checker: bool) -> T.UVMapping:
+        """Mitsuba's uv transform to the canonical one. Mitsuba's uv has v = 0 at
+        the image top (mitsuba3 bitmap.cpp), the canonical one at the bottom, so
+        v_mitsuba = 1 - v_canonical on both sides of the transform."""
+        su = sv = 1.0
+        du = dv = 0.0
+        m = t.transform("to_uv")
+        if m is not None:
+            a = np.asarray(m)
+            if abs(a[0, 1]) > 1e-12 or abs(a[1, 0]) > 1e-12:
+                self.warn("approximated", "a rotated or sheared to_uv is kept as its scale and offset",
+                          t.props["to_uv"].loc)
+            su, sv, du, dv = a[0, 0], a[1, 1], a[0, 3] if a.shape[1] == 4 else a[0, 2], a[1, 3] if a.shape[1] == 4 else a[1, 2]
+        # 0.6 texture.cpp: uv' = uv * (uscale, vscale) + (uoffset, voffset).
+        su, sv = t.float("uscale", su), t.float("vscale", sv)
+        du, dv = t.float("uoffset", du), t.float("voffset", dv)
+        if checker:
+            # mitsuba3 checkerboard.cpp: color0 where frac(u) > .5 == frac(v) > .5,
+            # cells of 1/2; pbrt's checkerboard: tex1 where floor(s) + floor(t) is even.
+            # s = 2u', t = 1 - 2v' keeps color0 as tex1 (see the tests).
+            return T.UVMapping("uv", su=2 * su, sv=2 * sv, du=2 * du, dv=1 - 2 * sv - 2 * dv)
+        return T.UVMapping("uv", su=su, sv=sv, du=du, dv=1 - sv - dv)
+
+    # ------------------------------------------------------------------- media
+
+    def medium(self, m: X.Plugin) -> str:
+        key = id(m)
+        if key in self.med_cache:
+            return self.med_cache[key]
+        self.visit(m)
+        self.check_known(m)
+        name = m.id or self.fresh(f"medium-{m.type}")
+        self.med_cache[key] = name
+        g = 0.0
+        phases = m.child_plugins("phase") + [pr.value for nm, pr in sorted(m.props.items())
+                                             if pr.kind == "plugin" and pr.value.tag == "phase" and m.get(nm)]
+        for ph in phases:
+            self.visit(ph)
+            self.check_known(ph)
+            if ph.type == "hg":
+                g = ph.float("g", 0.8)  # mitsuba3 hg.cpp and 0.6 hg.cpp: g = 0.8
+            elif ph.type != "isotropic":
+                self.unknown(ph, "phase function; read as isotropic")
+        scale = m.float("scale", 1.0)
+        grids: list[X.Plugin] = []
+        coeff = lambda n, d: self._medium_coefficient(m, n, d, grids)  # noqa: E731
+        if m.has("material"):
+            # 0.6 medium/materials.h: a named preset (Jensen et al.'s table, as pbrt's),
+            # its coefficients times 100 (Mitsuba's units), times `scale`.
+            preset = m.string("material")
+            cls = MD.HomogeneousMedium if m.type == "homogeneous" else MD.GridMedium
+            med = cls(name=name, g=g, scale=scale * 100.0, preset=preset)
+        else:
+            if m.has("sigma_a") or m.has("sigma_s"):  # 0.6 sigmaA/sigmaS
+                sa, ss = coeff("sigma_a", 1.0), coeff("sigma_s", 1.0)
+            else:
+                # mitsuba3 homogeneous.cpp/heterogeneous.cpp: sigma_t 1, albedo 0.75;
+                # sigma_s = albedo sigma_t, sigma_a = sigma_t - sigma_s.
+                density = coeff("density", 1.0) if m.v06 else 1.0  # 0.6 heterogeneous.cpp
+                st = _mul(coeff("sigma_t", 1.0), density)
+                ss = _mul(coeff("albedo", 0.75), st)
+                sa = _sub(st, ss)
+            if m.type == "homogeneous":
+                med = MD.HomogeneousMedium(name=name, sigma_a=sa, sigma_s=ss, scale=scale, g=g)
+            else:
+                med = MD.GridMedium(name=name, sigma_a=sa, sigma_s=ss, scale=scale, g=g,
+                                    filename=grids[0].props["filename"].value if grids else None)
+        if len(grids) > 1:
+            self.warn("approximated", f"medium '{name}': only the first grid ({grids[0].props['filename'].value}) is "
+                      "kept as the density; the other grids are read as 1", grids[1].loc)
+        if grids:
+            med.transform = grids[0].transform("to_world", np.eye(4))
+        for option in ("has_spectral_extinction", "sample_emitters", "method", "step_size"):
+            if m.has(option):
+                m.get(option)  # sampling and integration choices; the medium is the same
+        self.scene.media[name] = med
+        return name
+
+    def _medium_coefficient(self, m: X.Plugin, name: str, default, grids: list):
+        """A medium coefficient: a value, a constvolume, or a gridvolume (then
+        1, and the grid becomes the medium's density)."""
+        pr = m.props.get(name)
+        if pr is None or pr.kind != "plugin":
+            v = self.value(m, name, default)
+            if isinstance(v, T.TextureRef):
+                raise SceneError(f"medium '{m.type}': '{name}' cannot be a texture", pr.loc)
+            return v
+        pr.used = True
+        vol = pr.value
+        self.visit(vol)
+        self.check_known(vol)
+        if vol.type in ("constvolume", "const"):
+            return self.value(vol, "value", 1.0)
+        fn = vol.string("filename")
+        if fn is None:
+            self.keep_all(vol)
+            self.warn("approximated", f"a '{vol.type}' volume without a file is read as 1", vol.loc)
+            return 1.0
+        full = self.find(fn, vol.props["filename"].loc)
+        if full is None:
+            self.warn("missing-file", f"volume file not found: '{fn}'", vol.props["filename"].loc)
+        else:
+            vol.props["filename"].value = full
+            self.scene.source_files.append(full)
+        for option in ("filter_type", "use_grid_bbox", "raw", "send_data", "accel", "wrap_mode", "max_value"):
+            if vol.has(option):
+                vol.get(option)
+        grids.append(vol)
+        return 1.0
+
+    # ----------------------------------------------------------------- emitters
+
+    def emission(self, e: X.Plugin, name: str):
+        # 0.6 point, directional, constant and area lights default to D65
+        # (Spectrum::getD65(), luminance 1: the canonical light convention for a
+        # named spectrum); Mitsuba 3's and 0.6 spot's to 1. Only Mitsuba 3's
+        # projector (and the envmaps and skies, read elsewhere) have a `scale`.
+        default = D65 if e.v06 and e.type in ("point", "directional", "constant", "area") else 1.0
+        v, f = self.spectrum_of(e, name, default, light=True)
+        if e.type == "projector":
+            f *= e.float("scale", 1.0)
+        return v, f
+
+    def emitter(self, e: X.Plugin):
+        self.visit(e)
+        self.check_known(e)
+        t = e.type
+        m = e.transform("to_world", np.eye(4))
+        if e.has("sampling_weight"):
+            e.get("sampling_weight")
+            self.warn("dropped", "sampling_weight (a light-selection hint) is not kept", e.props["sampling_weight"].loc,
+                      "note")
+        medium = self.medium(e.get("medium", ("plugin",)).value) if e.has("medium") else None
+        for md in e.child_plugins("medium"):  # 0.6 emitter.cpp addChild: the medium it sits in
+            medium = self.medium(md)
+        if t == "point":
+            i, s = self.emission(e, "intensity")
+            pos = e.point("position")
+            if pos is not None:
+                m = m @ _translate(pos)
+            return L.PointLight(transform=m, intensity=i, scale=s, medium=medium)
+        if t == "spot":
+            i, s = self.emission(e, "intensity")
+            cutoff = e.float("cutoff_angle", 20.0)
+            beam = e.float("beam_width", cutoff * 3 / 4)  # mitsuba3 spot.cpp; 0.6 spot.cpp the same
+            if e.has("texture"):
+                self.warn("dropped", "spot light texture is not kept", e.props["texture"].loc)
+                e.get("texture")
+            return L.SpotLight(transform=m, intensity=i, scale=s, cone_angle=cutoff, cone_delta=cutoff - beam,
+                               falloff="linear", medium=medium)
+        if t == "directional":
+            i, s = self.emission(e, "irradiance")
+            d = e.point("direction")
+            if d is not None:
+                # mitsuba3 directional.cpp: to_world = look_at(0, direction, up): light travels along +z.
+                m = m @ _frame_z(d)
+            return L.DistantLight(transform=m, irradiance=i, scale=s, medium=medium)
+        if t == "constant":
+            i, s = self.emission(e, "radiance")
+            return L.EnvironmentLight(transform=m, radiance=i, scale=s)
+        if t == "envmap":
+            fn = e.string("filename")
+            if fn is None:
+                raise SceneError("emitter 'envmap' needs <string name=\"filename\">", e.loc)
+            floc = e.props["filename"].loc
+            full = self.find(fn, floc)
+            if full is None:
+                self.warn("missing-file", f"environment map not found: '{fn}'", floc)
+            else:
+                self.scene.source_files.append(full)
+            scale = e.float("scale", 1.0)
+            if e.has("gamma"):
+                e.get("gamma")
+            if e.has("mis_compensation"):
+                e.get("mis_compensation")
+            if e.has("cache"):
+                e.get("cache")
+            enc = "srgb" if os.path.splitext(fn)[1].lower() in EIGHT_BIT else "linear"
+            return L.EnvironmentLight(transform=m @ ENV_A.T, filename=full or fn, mapping="equirect", encoding=enc,
+                                      scale=scale)
+        if t in ("sun", "sky", "sunsky"):
+            return self.sky(e, m)
+        if t == "projector":
+            i, s = self.emission(e, "irradiance")
+            fn = e.string("filename", "")
+            fov = e.float("fov", 45.0)
+            if e.has("fov_axis"):
+                e.get("fov_axis")
+            return L.ProjectionLight(transform=m @ MIRROR_X, intensity=i, scale=s, fov=fov,
+                                     filename=self.find(fn, e.props["filename"].loc) or fn if fn else fn)
+        return L.UnknownLight(transform=m, type=t, source_format=self.fmt, params=self.unknown(e, "emitter"))
+
+    def sky(self, e: X.Plugin, m):
+        # Up: 0.6 sky.cpp "+Y is up" in the emitter's frame; mitsuba3 sunsky.cpp
+        # "Z-up". sun_direction is world space for 0.6 sunsky (sunsky.cpp hands
+        # its sky trafo.inverse() of it) and mitsuba3 sunsky (m_to_world.inverse()
+        # * m_sun_dir), emitter space for 0.6 sun and sky.
+        local_up = np.array([0.0, 1.0, 0.0]) if e.v06 else np.array([0.0, 0.0, 1.0])
+        up = m[:3, :3] @ local_up
+        up = tuple(float(x) for x in up / (np.linalg.norm(up) or 1.0))
+        d = e.point("sun_direction")
+        if d is None:
+            for k in ("latitude", "longitude", "timezone", "year", "month", "day", "hour", "minute", "second"):
+                if e.has(k):
+                    e.get(k)
+            self.warn("approximated", "sun position from date and place is not computed; the sun is put at the "
+                      "zenith", e.loc)
+            d = np.array(up)
+        elif e.v06 and e.type in ("sun", "sky"):
+            d = m[:3, :3] @ d
+        d = tuple(float(x) for x in d / (np.linalg.norm(d) or 1.0))
+        model = "preetham" if e.v06 else "hosek-wilkie"
+        turb = e.float("turbidity", 3.0)
+        kept = {}  # model options, in Mitsuba's names, for the Mitsuba writers
+        for k in ("stretch", "resolution", "sun_radius_scale", "extend", "complex_sun", "sun_aperture"):
+            if e.has(k):
+                kept[k] = e.get(k).value
+        scale = e.float("scale", 1.0) if e.v06 else 1.0  # 0.6 sun/sky/sunsky.cpp; 3 has sun_scale/sky_scale only
+        sun_scale, sky_scale = scale * e.float("sun_scale", 1.0), scale * e.float("sky_scale", 1.0)
+        # albedo: mitsuba3 sunsky.h 0.3, 0.6 sky.cpp 0.2
+        albedo = self.value(e, "albedo", 0.3 if not e.v06 else 0.2)
+        if e.type == "sun":
+            return [L.SunLight(direction=d, turbidity=turb, model=model, scale=sun_scale, params=kept, up=up)]
+        sky = L.SkyLight(direction=d, turbidity=turb, albedo=albedo, up=up, model=model,
+                         scale=sky_scale, params=kept)
+        if e.type == "sky":
+            return [sky]
+        return [L.SunLight(direction=d, turbidity=turb, model=model, scale=sun_scale, params=kept, up=up), sky]
+
+    # ------------------------------------------------------------------ shapes
+
+    def shape(self, s: X.Plugin, group: S.ObjectGroup | None = None) -> list:
+        self.visit(s)
+        self.check_known(s)
+        t = s.type
+        if t == "shapegroup":
+            if group is not None:
+                raise SceneError("a shapegroup cannot be nested in another", s.loc)
+            if id(s) in self.group_names:  # already lowered for an instance that came first
+                return []
+            name = s.id or self.fresh("shapegroup")
+            self.group_names[id(s)] = name
+            g = S.ObjectGroup(name)
+            for c in s.child_plugins("shape"):
+                g.shapes.extend(self.shape(c, g))
+            self.scene.groups[name] = g
+            return []
+        if t == "instance":
+            refs = s.child_plugins("shape")
+            if len(refs) != 1 or refs[0].type != "shapegroup":
+                raise SceneError("shape 'instance' needs one reference to a shapegroup", s.loc)
+            self.shape(refs[0])
+            gname = self.group_names[id(refs[0])]
+            self.scene.instances.append(S.Instance(gname, s.transform("to_world", np.eye(4)), name=s.id or ""))
+            return []
+        m = s.transform("to_world", np.eye(4))
+        common = dict(transform=m, name=s.id or "")
+        bsdfs = s.child_plugins("bsdf")
+        if s.has("bsdf"):
+            bsdfs.append(s.get("bsdf", ("plugin",)).value)
+        if len(bsdfs) > 1:
+            raise SceneError(f"shape '{t}' has {len(bsdfs)} bsdfs; one is allowed", s.loc)
+        mat = self.material(bsdfs[0]) if bsdfs else self.default_material()
+        common["material"] = mat
+        if mat in self.mask_alpha:
+            common["alpha"] = self.mask_alpha[mat]
+        ems = s.child_plugins("emitter")
+        if ems:
+            e = ems[0]
+            self.visit(e)
+            if e.type != "area":
+                raise SceneError(f"only an 'area' emitter can be attached to a shape, found '{e.type}'", e.loc)
+            rad, f = self.emission(e, "radiance")
+            if e.has("sampling_weight"):
+                e.get("sampling_weight")
+            # mitsuba3 area.cpp: emits on the side the surface normal faces only.
+            common["emission"] = L.AreaEmission(radiance=rad, scale=f, two_sided=False)
+        inside = self.medium(s.get("interior", ("plugin",)).value) if s.has("interior") else None
+        outside = self.medium(s.get("exterior", ("plugin",)).value) if s.has("exterior") else None
+        if inside or outside:
+            common["media"] = S.MediumInterface(inside, outside)
+        flip = s.bool("flip_normals", False)
+        if t in ("obj", "ply", "serialized"):
+            # Mitsuba bakes to_world into the vertices and takes the face normal
+            # from the world-space cross product, so a mirroring to_world turns it
+            # over; canonical (pbrt) keeps the object-space side (shapes.py).
+            flip ^= bool(np.linalg.det(m[:3, :3]) < 0)
+            shape = S.TriangleMesh(**common, mesh=self.mesh(s), reverse_orientation=flip)
+        elif t == "sphere":
+            c = s.point("center", np.zeros(3))
+            shape = S.Sphere(**{**common, "transform": m @ _translate(c)}, radius=s.float("radius", 1.0),
+                             reverse_orientation=flip)
+        elif t == "disk":
+            shape = S.Disk(**common, reverse_orientation=flip)
+        elif t == "rectangle":
+            shape = S.Rectangle(**common, reverse_orientation=flip)
+        elif t == "cube":
+            shape = S.Cube(**common, reverse_orientation=flip)
+        elif t == "cylinder":
+            p0 = s.point("p0", np.zeros(3))
+            p1 = s.point("p1", np.array([0.0, 0.0, 1.0]))
+            length = float(np.linalg.norm(p1 - p0))
+            shape = S.Cylinder(**{**common, "transform": m @ _translate(p0) @ _frame_z(p1 - p0)},
+                               radius=s.float("radius", 1.0), z_min=0.0, z_max=length, reverse_orientation=flip)
+        else:
+            shape = S.UnknownShape(**common, type=t, source_format=self.fmt, params=self.unknown(s, "shape"))
+        return [shape]
+
+    def default_material(self) -> str:
+        # Mitsuba gives a shape without a bsdf a one-sided diffuse of 0.5.
+        name = "mitsuba-default-diffuse"
+        if name not in self.scene.materials:
+            self.scene.materials[name] = M.Diffuse(name=name, reflectance=0.5, one_sided=True)
+        return name
+
+    def mesh(self, s: X.Plugin) -> S.MeshData:
+        fn = s.string("filename")
+        if fn is None:
+            raise SceneError(f"shape '{s.type}' needs <string name=\"filename\">", s.loc)
+        floc = s.props["filename"].loc
+        full = self.find(fn, floc)
+        if full is None:
+            raise SceneError(f"{s.type}: mesh file not found: '{fn}'", floc)
+        self.scene.source_files.append(full)
+        face_normals = s.bool("face_normals", False)
+        # mitsuba3 obj.cpp: flip_tex_coords defaults to true, ply.cpp to false;
+        # serialized.cpp has no such option (v = 0 is the image top, as in Mitsuba's uv).
+        if s.type == "obj":
+            flip_tc = s.bool("flip_tex_coords", True)
+        elif s.type == "ply":
+            flip_tc = s.bool("flip_tex_coords", False)
+        else:
+            flip_tc = False
+        index = s.int("shape_index", 0) if s.type == "serialized" else 0
+        for opt in ("max_smooth_angle",):
+            if s.has(opt):
+                self.warn("dropped", f"'{opt}' (normal smoothing) is not kept; the file's normals are used",
+                          s.props[opt].loc)
+                s.get(opt)
+        kind = s.type
+        return S.MeshData(loader=lambda: _load_mesh(kind, full, index, flip_tc, face_normals),
+                          source_file=full, source_format=kind)
+
+    # ------------------------------------------------------------------ sensor
+
+    def sensor(self, p: X.Plugin):
+        self.visit(p)
+        self.check_known(p)
+        o = self.scene.options
+        c = o.camera
+        t = p.type
+        m = p.transform("to_world", np.eye(4))
+        c.transform = m @ MIRROR_X
+        if t in ("perspective", "thinlens"):
+            c.projection = "perspective"
+            if p.has("fov"):
+                c.fov = p.float("fov")
+                c.fov_axis = p.string("fov_axis", "x").lower()
+            else:
+                fl = p.string("focal_length", "50mm")
+                try:
+                    f = float(fl[:-2] if fl.endswith("mm") else fl)
+                except ValueError:
+                    raise SceneError(f"focal_length '{fl}' is not of the form <x>mm", p.props["focal_length"].loc) from None
+                # mitsuba3 render/sensor.cpp parse_fov: a 36x24 mm frame's diagonal.
+                c.fov = math.degrees(2 * math.atan(math.hypot(36, 24) / (2 * f)))
+                c.fov_axis = "diagonal"
+                if p.has("fov_axis"):
+                    p.get("fov_axis")
+            if c.fov_axis not in ("x", "y", "smaller", "larger", "diagonal"):
+                raise SceneError(f"fov_axis '{c.fov_axis}' is not x, y, diagonal, smaller or larger",
+                                 p.props["fov_axis"].loc)
+            if t == "thinlens":
+                c.lens_radius = p.float("aperture_radius", 0.1 if p.v06 else 0.0)
+        elif t == "orthographic":
+            c.projection = "orthographic"  # its screen window is set once the film is known
+        elif t == "spherical":
+            c.projection = "spherical"
+            self.warn("approximated", "the 0.6 spherical sensor is read as an equirect panorama in the canonical "
+                      "camera frame; its orientation is not verified", p.loc)
+        else:
+            self.unknown(p, "sensor; read as perspective")
+        near = p.float("near_clip")
+        far = p.float("far_clip")
+        c.near_clip, c.far_clip = near, far
+        fd = p.float("focus_distance")
+        if fd is not None:
+            c.focus_distance = fd
+        so, sc = p.float("shutter_open"), p.float("shutter_close")
+        if so is not None or sc is not None:
+            c.shutter_open, c.shutter_close = so or 0.0, sc if sc is not None else (so or 0.0)
+        if p.has("principal_point_offset_x") or p.has("principal_point_offset_y"):
+            c.params["mitsuba:principal_point_offset"] = (p.float("principal_point_offset_x", 0.0),
+                                                          p.float("principal_point_offset_y", 0.0))
+        if p.has("exterior"):
+            c.medium = self.medium(p.get("exterior", ("plugin",)).value)
+        for md in p.child_plugins("medium"):  # 0.6 sensor.cpp addChild: the medium the sensor sits in
+            c.medium = self.medium(md)
+        if p.has("srf"):
+            self.warn("dropped", "sensor response function 'srf' is not kept", p.props["srf"].loc)
+            p.get("srf")
+        for f in p.child_plugins("film"):
+            self.film(f)
+        for s in p.child_plugins("sampler"):
+            self.sampler(s)
+        if c.projection == "orthographic":
+            # mitsuba3 (and 0.6) orthographic.cpp: the near plane spans x in [-1, 1]
+            # and y in [-1/aspect, 1/aspect], before to_world's scale.
+            aspect = o.film.width / o.film.height
+            c.screen_window = (-1.0, 1.0, -1.0 / aspect, 1.0 / aspect)
+
+    def film(self, f: X.Plugin):
+        self.visit(f)
+        self.check_known(f)
+        film = self.scene.options.film
+        film.kind = {"hdrfilm": "hdr", "ldrfilm": "ldr"}.get(f.type, f.type)
+        # mitsuba3 hdrfilm.cpp and 0.6: 768 x 576.
+        film.width = f.int("width", 768)
+        film.height = f.int("height", 576)
+        if any(f.has(k) for k in ("crop_offset_x", "crop_offset_y", "crop_width", "crop_height")):
+            x0, y0 = f.int("crop_offset_x", 0), f.int("crop_offset_y", 0)
+            w, h = f.int("crop_width", film.width), f.int("crop_height", film.height)
+            film.crop = (x0 / film.width, (x0 + w) / film.width, y0 / film.height, (y0 + h) / film.height)
+        for k in ("pixel_format", "component_format", "file_format", "tonemap_method", "gamma", "banner",
+                  "high_quality_edges", "attach_log", "sample_border", "compensate", "key", "burn"):
+            pr = f.get(k)
+            if pr is not None:
+                film.params[f"mitsuba:{k}"] = pr.value  # output encoding; kept for the Mitsuba writers
+        if f.type == "ldrfilm":
+            film.exposure = 2.0 ** f.float("exposure", 0.0)
+        for r in f.child_plugins("rfilter"):
+            self.rfilter(r)
+
+    def rfilter(self, r: X.Plugin):
+        self.visit(r)
+        self.check_known(r)
+        pf = self.scene.options.filter
+        t = r.type
+        if t == "box":
+            pf.kind, pf.radius = "box", (0.5, 0.5)  # mitsuba3 box.cpp: radius 0.5
+        elif t == "tent":
+            rad = r.float("radius", 1.0)
+            pf.kind, pf.radius = "triangle", (rad, rad)
+        elif t == "gaussian":
+            sd = r.float("stddev", 0.5)
+            pf.kind, pf.sigma, pf.radius = "gaussian", sd, (4 * sd, 4 * sd)  # mitsuba3 gaussian.cpp: radius 4 stddev
+        elif t in ("mitchell", "catmullrom"):
+            b, cc = (r.float("B", 1 / 3), r.float("C", 1 / 3)) if t == "mitchell" else (0.0, 0.5)
+            rad = r.float("radius", 2.0)
+            pf.kind, pf.b, pf.c, pf.radius = "mitchell", b, cc, (rad, rad)
+        elif t == "lanczos":
+            lobes = r.int("lobes", 3)
+            pf.kind, pf.tau, pf.radius = "lanczos", float(lobes), (float(lobes), float(lobes))
+
+    def sampler(self, s: X.Plugin):
+        self.visit(s)
+        self.check_known(s)
+        sm = self.scene.options.sampler
+        # mitsuba3 and 0.6: sample_count 4.
+        sm.spp = s.int("sample_count", 4)
+        sm.seed = s.int("seed")
+        kind = {"independent": "independent", "stratified": "stratified", "multijitter": "pmj02bn",
+                "orthogonal": "pmj02bn", "ldsampler": "paddedsobol", "halton": "halton", "hammersley": "halton",
+                "sobol": "sobol"}[s.type]
+        if s.type in ("multijitter", "orthogonal", "hammersley"):
+            self.warn("approximated", f"sampler '{s.type}' read as '{kind}'", s.loc, "note")
+        sm.kind = kind
+        sm.params["mitsuba:sampler"] = s.type
+        sm.jitter = s.bool("jitter", True)
+        for k in ("dimension", "scramble", "strength"):
+            if s.has(k):
+                sm.params[f"mitsuba:{k}"] = s.get(k).value
+
+    def integrator(self, p: X.Plugin):
+        self.visit(p)
+        self.check_known(p)
+        integ = self.scene.options.integrator
+        t = p.type
+        if t in ("moment", "aov", "stokes"):
+            inner = p.child_plugins("integrator")
+            self.warn("dropped", f"integrator '{t}' (extra output channels) is not kept; its nested integrator is used",
+                      p.loc)
+            self.keep_all(p)
+            if inner:
+                self.integrator(inner[0])
+            return
+        kinds = {"path": "path", "volpath": "volpath", "volpathmis": "volpath", "direct": "direct", "bdpt": "bdpt",
+                 "ptracer": "lightpath", "photonmapper": "sppm", "ppm": "sppm", "sppm": "sppm", "pssmlt": "mlt",
+                 "mlt": "mlt", "ao": "ao"}
+        if t not in kinds:
+            integ.params = self.unknown(p, "integrator; rendering with volpath")
+            integ.kind = "volpath"
+            return
+        integ.kind = kinds[t]
+        if t in ("photonmapper", "ppm", "pssmlt", "volpathmis", "ptracer"):
+            self.warn("approximated", f"integrator '{t}' read as '{kinds[t]}'", p.loc)
+        # Mitsuba's max_depth counts path vertices (-1 unlimited); canonical
+        # counts bounces (camera.py: Mitsuba's value minus 1).
+        md = p.int("max_depth", -1)
+        integ.max_depth = -1 if md < 0 else max(md - 1, 0)
+        if t == "direct":
+            integ.max_depth = 1
+            for k in ("shading_samples", "emitter_samples", "bsdf_samples"):
+                if p.has(k):
+                    integ.params[f"mitsuba:{k}"] = p.int(k)
+        for k in ("rr_depth", "hide_emitters", "strict_normals", "light_image", "sample_direct", "lvc",
+                  "photon_count", "global_photons", "caustic_photons", "volume_photons", "global_lookup_radius",
+                  "caustic_lookup_radius", "lookup_size", "granularity", "initial_radius", "alpha",
+                  "max_passes", "samples_per_pass", "shading_samples"):
+            pr = p.get(k)
+            if pr is not None:
+                integ.params[f"mitsuba:{k}"] = pr.value
+
+    # --------------------------------------------------------------------- run
+
+    def run(self) -> Scene:
+        self.doc = X.load(self.path, self.defines)
+        self.fmt = "mitsuba-0.6" if self.doc.version[0] < 2 else "mitsuba-3"
+        sc = self.scene
+        sc.source_format = self.fmt
+        sc.base_dir = os.path.dirname(os.path.abspath(self.path))
+        for message, loc in self.doc.warnings:
+            self.warn("missing-file", message, loc)
+        top = X.Builder(self.resolve).build(self.doc.elements)
+        sensors = [p for p in top if p.tag == "sensor"]
+        integrators = [p for p in top if p.tag == "integrator"]
+        if len(sensors) > 1:
+            self.warn("dropped", f"{len(sensors) - 1} more sensor(s) after the first are ignored", sensors[1].loc)
+        for p in top:
+            if p.tag == "sensor":
+                if p is sensors[0]:
+                    self.sensor(p)
+                else:
+                    self.visit(p)
+                    self.keep_all(p)
+            elif p.tag == "integrator":
+                if p is integrators[0]:
+                    self.integrator(p)
+                else:
+                    self.warn("duplicate", "a second integrator is ignored", p.loc)
+                    self.visit(p)
+                    self.keep_all(p)
+            elif p.tag == "bsdf":
+                self.material(p)
+            elif p.tag == "texture":
+                self.texture(p, "spectrum", p.id or p.type)
+            elif p.tag == "medium":
+                self.medium(p)
+            elif p.tag == "emitter" and p.type == "area":
+                continue  # an area emitter with an id, lowered by the shapes that refer to it
+            elif p.tag == "emitter":
+                light = self.emitter(p)
+                sc.lights.extend(light if isinstance(light, list) else [light])
+            elif p.tag == "shape":
+                sc.shapes.extend(self.shape(p))
+            else:
+                self.visit(p)
+                self.check_known(p)
+                self.unknown(p, f"a top-level {p.tag} is not used")
+        if not integrators:
+            # Mitsuba 3's default when a scene has none: path, max_depth -1 (scene.cpp).
+            sc.options.integrator = cam.Integrator("path", -1)
+        for p in top:
+            if p.tag == "emitter" and p.type == "area" and id(p) not in self.seen:
+                self.warn("dropped", f"area emitter '{p.id}' is attached to no shape; Mitsuba ignores it", p.loc)
+        sc.source_files[:0] = self.doc.files
+        for p in self.seen.values():
+            for what, loc in p.unused():
+                self.warn("unused-parameter", f"{what} is not used by the conversion", loc)
+        sc.diagnostics = self.diags
+        return sc
+
+
+def _load_mesh(kind: str, path: str, index: int, flip_tc: bool, face_normals: bool) -> dict:
+    """Arrays in canonical form: uv (0, 0) at the bottom-left."""
+    if kind == "obj":
+        from ...assets.obj import read_obj
+        arrays = read_obj(path)  # uvs as the file stores them: OBJ's v is up, already canonical
+        # Mitsuba flips OBJ v on load by default (so the image top is v = 1, as
+        # canonical); without the flip the file's v is Mitsuba's top-down v.
+        flip_to_canonical = not flip_tc
+    elif kind == "ply":
+        from ...assets.ply import read_ply
+        arrays = read_ply(path)  # uvs as stored
+        # Mitsuba's v = 0 is the image top: stored v is top-down unless flipped on load.
+        flip_to_canonical = not flip_tc
+    else:
+        from ...assets.serialized import read_serialized
+        arrays = read_serialized(path, shape_index=index)  # uvs already canonical (v up)
+        flip_to_canonical = False
+    arrays = dict(arrays)
+    uv = arrays.get("uvs")
+    if uv is not None and flip_to_canonical:
+        uv = np.array(uv, dtype=np.float64, copy=True)
+        uv[:, 1] = 1.0 - uv[:, 1]
+        arrays["uvs"] = uv
+    if face_normals:
+        arrays["normals"] = None  # mitsuba: face_normals drops the vertex normals
+    return arrays
+
+
+def _translate(p) -> np.ndarray:
+    m = np.eye(4)
+    m[:3, 3] = p
+    return m
+
+
+def _frame_z(d) -> np.ndarray:
+    """A rotation taking +z to direction d."""
+    d = np.asarray(d, dtype=np.float64)
+    n = np.linalg.norm(d)
+    if n == 0:
+        return np.eye(4)
+    z = d / n
+    a = np.array([1.0, 0, 0]) if abs(z[0]) < 0.9 else np.array([0, 1.0, 0])
+    x = np.cross(a, z)
+    x /= np.linalg.norm(x)
+    y = np.cross(z, x)
+    m = np.eye(4)
+    m[:3, 0], m[:3, 1], m[:3, 2] = x, y, z
+    return m
+
+
+def _mul(a, b):
+    if isinstance(a, (int, float)) and isinstance(b, (int, float)):
+        return float(a) * float(b)
+    if isinstance(a, (int, float)):
+        a, b = b, a
+    if isinstance(a, RGB) and isinstance(b, (int, float)):
+        return a.scaled(float(b))
+    if isinstance(a, RGB) and isinstance(b, RGB):
+        return RGB(a.r * b.r, a.g * b.g, a.b * b.b)
+    raise SceneError("medium albedo times sigma_t: only numbers and RGB values are supported")
+
+
+def _sub(a, b):
+    if isinstance(a, (int, float)) and isinstance(b, (int, float)):
+        return float(a) - float(b)
+    ra = a if isinstance(a, RGB) else RGB(a, a, a)
+    rb = b if isinstance(b, RGB) else RGB(b, b, b)
+    return RGB(ra.r - rb.r, ra.g - rb.g, ra.b - rb.b)
+
+
+def read(path: str, diagnostics: Diagnostics | None = None, defines: dict[str, str] | None = None) -> Scene:
+    """Read a Mitsuba 0.x or 2.x/3.x scene. `defines` are `$name` values that
+    override the file's `<default>`s, as Mitsuba's `-D name=value`."""
+    diags = diagnostics if diagnostics is not None else Diagnostics()
+    return _Reader(os.fspath(path), diags, defines).run()

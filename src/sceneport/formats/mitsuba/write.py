@@ -1,0 +1,1282 @@
+"""Mitsuba 0.6 and Mitsuba 3 writer.
+
+One writer, two vocabularies: Mitsuba 3 output uses snake_case property names
+and only plugins that Mitsuba 3 ships, writes no property the plugin does
+not read (Mitsuba 3 makes an unused property an error) and always has an
+integrator; 0.6 output uses camelCase names and 0.6 plugins
+(mitsuba-renderer/mitsuba src/*). Whatever Mitsuba cannot express is reported
+as `approximated`, `dropped` or `unsupported`.
+
+Conventions applied here (see FORMAT-FACTS.md):
+- camera: Mitsuba's camera +x is image left, so ``to_world = C . diag(-1, 1, 1)``
+  for the canonical camera-to-world C; the fov axis is written as it is
+  (``fov_axis``/``fovAxis`` take x, y, diagonal, smaller, larger).
+- materials shade both sides unless `one_sided`: non-transmissive Mitsuba
+  bsdfs are black from behind, so they are wrapped in ``twosided``.
+- meshes go to binary PLY with v flipped (Mitsuba's PLY uv has v = 0 at the
+  image's top row; the canonical uv has v = 0 at the bottom).
+- environment maps: Mitsuba ``to_world = T . A`` (A below); pbrt-v4's
+  equal-area maps are resampled to equirect.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from xml.sax.saxutils import escape, quoteattr
+
+import numpy as np
+
+from ...diagnostics import Diagnostics, SceneError
+from ...output import Output
+from ...scene import lights as L
+from ...scene import materials as M
+from ...scene import media as MD
+from ...scene import shapes as S
+from ...scene import textures as T
+from ...scene.scene import Scene
+from ...scene.spectra import (RGB, Blackbody, NamedSpectrum, SampledSpectrum, blackbody_peak_over_luminance,
+                               blackbody_rgb, sampled_luminance)
+from ..pbrt.spectra_data import GLASS_ETA, METAL_RGB
+
+# Mitsuba light space -> canonical (pbrt) light space for environment maps
+# (FORMAT-FACTS "Environment maps": p = (-m.z, m.x, m.y)); Mitsuba to_world = T . A.
+ENV_A = np.array([[0, 0, -1, 0], [1, 0, 0, 0], [0, 1, 0, 0], [0, 0, 0, 1]], dtype=np.float64)
+CAMERA_MIRROR = np.diag([-1.0, 1.0, 1.0, 1.0])
+
+# Conductor presets both versions know (mitsuba3 src/render/ior.h via
+# complex_ior_from_file and resources/data/ior/*.spd; mitsuba 0.6 data/ior).
+METAL_PRESETS = {"metal-Ag-eta": "Ag", "metal-Al-eta": "Al", "metal-Au-eta": "Au", "metal-Cu-eta": "Cu"}
+# Dielectric presets (mitsuba3 include/mitsuba/render/ior.h, 0.6 src/bsdfs/ior.h).
+GLASS_PRESETS = {"glass-BK7": "bk7"}
+
+# snake_case -> camelCase names that the generic rule gets wrong for 0.6.
+_CAMEL_EXCEPTIONS = {"int_ior": "intIOR", "ext_ior": "extIOR", "to_world": "toWorld"}
+
+
+def fmt(x: float) -> str:
+    x = float(x)
+    if x == int(x) and abs(x) < 1e15:
+        return str(int(x))
+    return format(x, ".9g")
+
+
+def fmt_list(values, sep: str = " ") -> str:
+    return sep.join(fmt(v) for v in values)
+
+
+class El:
+    """A tiny XML element: tag, ordered attributes, children."""
+
+    def __init__(self, tag: str, attrs: dict | None = None, children: list | None = None, comment: str | None = None):
+        self.tag = tag
+        self.attrs = dict(attrs or {})
+        self.children = list(children or [])
+        self.comment = comment
+
+    def add(self, *children) -> "El":
+        self.children.extend(c for c in children if c is not None)
+        return self
+
+    def render(self, indent: int = 0) -> list[str]:
+        pad = "    " * indent
+        lines = [f"{pad}<!-- {escape(self.comment)} -->"] if self.comment else []
+        attrs = "".join(f" {k}={quoteattr(str(v))}" for k, v in self.attrs.items())
+        if not self.children:
+            return lines + [f"{pad}<{self.tag}{attrs}/>"]
+        lines.append(f"{pad}<{self.tag}{attrs}>")
+        for c in self.children:
+            lines += c.render(indent + 1)
+        lines.append(f"{pad}</{self.tag}>")
+        return lines
+
+
+def _is_one(v) -> bool:
+    return (isinstance(v, (int, float)) and v == 1.0) or (isinstance(v, RGB) and v == RGB(1, 1, 1))
+
+
+def _is_zero(v) -> bool:
+    return (isinstance(v, (int, float)) and v == 0.0) or (isinstance(v, RGB) and v == RGB(0, 0, 0))
+
+
+def _matrix(m) -> El:
+    """Mitsuba's <matrix> lists the 16 values row by row."""
+    return El("matrix", {"value": fmt_list(np.asarray(m, dtype=np.float64).reshape(-1))})
+
+
+def _det3(m) -> float:
+    return float(np.linalg.det(np.asarray(m, dtype=np.float64)[:3, :3]))
+
+
+class _Writer:
+    def __init__(self, scene: Scene, out: Output, version: str, diags: Diagnostics, main_name: str):
+        if version not in ("mitsuba-0.6", "mitsuba-3"):
+            raise SceneError(f"unknown Mitsuba version '{version}'")
+        self.scene = scene
+        self.out = out
+        self.version = version
+        self.v3 = version == "mitsuba-3"
+        self.diags = diags
+        self.main_name = main_name
+        self.asset_files: dict[str, str] = {}
+        self.mesh_files: dict[int, str] = {}
+        self.mesh_count = 0
+        self.from_mitsuba = scene.source_format in ("mitsuba-0.6", "mitsuba-3")
+        # Film exposure has no Mitsuba equivalent (but 0.6's ldrfilm
+        # `exposure`, in stops); it is linear, so it is folded into every emitter.
+        film = scene.options.film
+        self.ldr_exposure = not self.v3 and film.kind == "ldr"
+        self.exposure = 1.0 if self.ldr_exposure else film.exposure
+        # Mitsuba has one id namespace; the model has one per kind. Materials
+        # keep their names; a texture, medium or group whose name is taken
+        # gets a prefix (reported).
+        self.ids: dict[tuple[str, str], str] = {("material", n): n for n in scene.materials}
+        taken = set(scene.materials)
+        for kind, names in (("texture", scene.textures), ("medium", scene.media), ("group", scene.groups)):
+            for n in names:
+                new = n
+                if new in taken:
+                    new = f"{kind}-{n}"
+                    while new in taken:
+                        new += "-"
+                    self.note("approximated", f"{kind} '{n}' is written with id '{new}': Mitsuba has one id "
+                              "namespace for every kind", "note")
+                taken.add(new)
+                self.ids[(kind, n)] = new
+        self.shape_ids: set[str] = set(taken)
+
+    # ------------------------------------------------------------- basics
+
+    def note(self, code: str, message: str, severity: str = "warning") -> None:
+        self.diags.add(code, message, None, severity, (self.scene.source_format, self.version))
+
+    def name(self, snake: str) -> str:
+        """A property name in the target's vocabulary."""
+        if self.v3:
+            return snake
+        if snake in _CAMEL_EXCEPTIONS:
+            return _CAMEL_EXCEPTIONS[snake]
+        head, *rest = snake.split("_")
+        return head + "".join(w[:1].upper() + w[1:] for w in rest)
+
+    def prop(self, tag: str, name: str, value) -> El:
+        if tag == "boolean":
+            value = "true" if value else "false"
+        elif tag == "integer":
+            value = str(int(value))
+        elif tag == "float":
+            value = fmt(value)
+        return El(tag, {"name": self.name(name), "value": value})
+
+    def transform(self, name: str, m) -> El:
+        return El("transform", {"name": self.name(name)}, [_matrix(m)])
+
+    def plugin(self, tag: str, type_: str, id_: str | None = None) -> El:
+        attrs = {"type": type_}
+        if id_ is not None:
+            attrs["id"] = id_
+        return El(tag, attrs)
+
+    # ------------------------------------------------------------- values
+
+    def resolve(self, value):
+        """Follow constant and (for Mitsuba 3) scale textures to what can be
+        written: a plain value or a TextureRef of a texture that is written."""
+        seen = set()
+        while isinstance(value, T.TextureRef) and value.name not in seen:
+            seen.add(value.name)
+            t = self.scene.textures.get(value.name)
+            if t is None:
+                self.note("undefined-reference", f"texture '{value.name}' is not defined; 0.5 written")
+                return 0.5
+            if isinstance(t, T.ConstantTexture):
+                value = t.value
+            elif isinstance(t, T.ScaleTexture) and self.v3:
+                if isinstance(t.scale, (int, float, RGB)) and isinstance(self.resolve(t.tex), (int, float, RGB)):
+                    return _mul(self.resolve(t.tex), t.scale)
+                if self._bakeable(t):
+                    return value  # written as a baked bitmap of its own (texture())
+                self.note("approximated", f"texture '{t.name}': Mitsuba 3 has no scale texture; "
+                          "the scaled texture is written without its factor")
+                value = t.tex
+            elif isinstance(t, T.MixTexture):
+                self.note("approximated", f"texture '{t.name}': Mitsuba has no mix texture; "
+                          "the texture with the larger weight is written")
+                a = t.amount if isinstance(t.amount, (int, float)) else 0.5
+                value = t.tex2 if a >= 0.5 else t.tex1
+            elif isinstance(t, T.ProceduralTexture):
+                self.note("approximated", f"texture '{t.name}': procedural '{t.type}' of {t.source_format} "
+                          "has no Mitsuba equivalent; written as 0.5")
+                return 0.5
+            else:
+                return value
+        return value
+
+    def value(self, name: str, value, *, float_only: bool = False) -> El:
+        """A property element for a colour/float/texture value."""
+        value = self.resolve(value)
+        if isinstance(value, T.TextureRef):
+            return El("ref", {"name": self.name(name), "id": self.uid("texture", value.name)})
+        if isinstance(value, (int, float)):
+            return self.prop("float", name, value)
+        if isinstance(value, RGB):
+            if float_only:
+                if not value.r == value.g == value.b:
+                    self.note("approximated", f"'{name}' takes a float in Mitsuba; the mean of "
+                              f"{value.as_tuple()} is written")
+                return self.prop("float", name, (value.r + value.g + value.b) / 3)
+            return El("rgb", {"name": self.name(name), "value": fmt_list(value.as_tuple(), ", ")})
+        if isinstance(value, SampledSpectrum):
+            pairs = ", ".join(f"{fmt(w)}:{fmt(v)}" for w, v in zip(value.wavelengths, value.values))
+            return El("spectrum", {"name": self.name(name), "value": pairs})
+        if isinstance(value, Blackbody):
+            rgb = blackbody_rgb(value.kelvin)  # luminance 1
+            factor = 1.0
+            if value.normalization == "peak":
+                factor = blackbody_peak_over_luminance(value.kelvin)
+            elif value.normalization == "none":
+                self.note("approximated", f"an absolute (Planck) blackbody of {fmt(value.kelvin)} K is written "
+                          "with luminance 1")
+            self.note("approximated", f"blackbody {fmt(value.kelvin)} K written as its RGB colour "
+                      f"(luminance {fmt(factor)}): the RGB variants of Mitsuba have no blackbody spectrum", "note")
+            return self.value(name, rgb.scaled(factor), float_only=float_only)
+        if isinstance(value, NamedSpectrum):
+            rgb = _named_rgb(value.name)
+            if rgb is None:
+                self.note("dropped", f"named spectrum '{value.name}' has no Mitsuba equivalent; 1 written")
+                rgb = RGB(1, 1, 1)
+            else:
+                self.note("approximated", f"named spectrum '{value.name}' written as RGB {rgb.as_tuple()}")
+            return self.value(name, rgb, float_only=float_only)
+        raise SceneError(f"cannot write a value of type {type(value).__name__} for '{name}'")
+
+    def emission(self, name: str, value, scale: float) -> El:
+        """An emitted quantity times `scale`. Canonical light spectra follow
+        pbrt-v4 (scene/lights.py): a non-RGB spectrum is normalised to
+        luminance 1 before the scale; Mitsuba takes spectra as they are, so
+        the normalisation is applied here. Mitsuba's area, point and spot
+        emitters have no scale (mitsuba3 src/emitters/area.cpp, point.cpp,
+        spot.cpp): it is folded into the value."""
+        value = self.resolve(value)
+        if isinstance(value, (int, float, RGB)):
+            return self.value(name, _mul(value, scale))
+        if isinstance(value, SampledSpectrum):
+            factor = scale / max(sampled_luminance(value), 1e-12)
+            return self.value(name, SampledSpectrum(value.wavelengths, tuple(v * factor for v in value.values)))
+        if isinstance(value, Blackbody):
+            factor = scale * (blackbody_peak_over_luminance(value.kelvin) if value.normalization == "peak" else 1.0)
+            if value.normalization == "none":
+                self.note("approximated", f"an absolute (Planck) blackbody of {fmt(value.kelvin)} K is written "
+                          "with luminance 1")
+            self.note("approximated", f"blackbody {fmt(value.kelvin)} K written as its RGB colour: the RGB "
+                      "variants of Mitsuba have no blackbody spectrum", "note")
+            return self.value(name, _mul(blackbody_rgb(value.kelvin), factor))
+        if isinstance(value, NamedSpectrum):
+            rgb = _named_rgb(value.name) or RGB(1, 1, 1)
+            self.note("approximated", f"named spectrum '{value.name}' of a light written as RGB {rgb.as_tuple()}")
+            return self.value(name, _mul(rgb, scale))
+        if scale != 1.0:
+            self.note("dropped", f"an emission scale of {fmt(scale)} cannot be applied to a textured emission")
+        return self.value(name, value)
+
+    # ----------------------------------------------------------- roughness
+
+    def roughness(self, el: El, r: M.Roughness, what: str, *, textures_ok: bool = True,
+                  anisotropic_ok: bool = True) -> None:
+        dist = r.distribution if r.distribution in ("ggx", "beckmann") else "ggx"
+        if dist != r.distribution:
+            self.note("approximated", f"{what}: '{r.distribution}' microfacets written as ggx")
+        el.add(self.prop("string", "distribution", dist))
+        if r.remap is not None:
+            self.note("approximated", f"{what}: a roughness texture meant for {r.remap}'s remap is used as alpha "
+                      "(Mitsuba takes alpha)")
+        au, av = r.alpha_u, r.alpha_v
+        if not textures_ok and (isinstance(au, T.TextureRef) or isinstance(av, T.TextureRef)):
+            self.note("approximated", f"{what}: this Mitsuba plugin takes a constant alpha; 0.1 written for the texture")
+            au = 0.1 if isinstance(au, T.TextureRef) else au
+            av = 0.1 if isinstance(av, T.TextureRef) else av
+        if au == av:
+            el.add(self.value("alpha", au, float_only=True))
+        elif anisotropic_ok:
+            el.add(self.value("alpha_u", au, float_only=True), self.value("alpha_v", av, float_only=True))
+        else:
+            mean = 0.5 * (au + av)
+            self.note("approximated", f"{what}: anisotropic roughness ({fmt(au)}, {fmt(av)}) averaged to {fmt(mean)}")
+            el.add(self.value("alpha", mean, float_only=True))
+
+    # ----------------------------------------------------------- materials
+
+    def bsdf(self, m: M.Material, id_: str | None) -> El:
+        """The bsdf element of `m` (with `id_`), wrapped as the model says."""
+        inner, transmissive = self.bsdf_core(m)
+        el = inner
+        if m.bump is not None or m.normal_map:
+            el = self.bump_wrapper(m, inner)
+        if not transmissive and not m.one_sided and not isinstance(m, (M.TwoSided, M.Mix)):
+            el = self.plugin("bsdf", "twosided").add(el)
+        if id_ is not None:
+            el.attrs = {"type": el.attrs["type"], "id": id_}
+        return el
+
+    def bump_wrapper(self, m: M.Material, inner: El) -> El:
+        if m.normal_map:
+            if m.bump is not None:
+                self.note("dropped", f"material '{m.name}': both a bump and a normal map; the bump is dropped")
+            if not self.v3:
+                self.note("dropped", f"material '{m.name}': Mitsuba 0.6 has no normal maps")
+                return inner
+            tex = self.plugin("texture", "bitmap").add(self.prop("string", "filename", self.asset(m.normal_map)),
+                                                       self.prop("boolean", "raw", True))
+            tex.attrs["name"] = "normalmap"
+            return self.plugin("bsdf", "normalmap").add(tex, inner)
+        bump = self.resolve(m.bump)
+        if not isinstance(bump, T.TextureRef):
+            self.note("dropped", f"material '{m.name}': a constant bump has no effect; not written", "note")
+            return inner
+        el = self.plugin("bsdf", "bumpmap").add(El("ref", {"id": self.uid("texture", bump.name)}), inner)
+        if self.v3:
+            el.add(self.prop("float", "scale", 1.0))
+        return el
+
+    def bsdf_core(self, m: M.Material) -> tuple[El, bool]:
+        """(element, transmissive) for the material itself, no wrappers."""
+        v = self.value
+        what = f"material '{m.name}'"
+        if isinstance(m, M.Diffuse):
+            sigma = self.resolve(m.sigma)
+            if _is_zero(sigma):
+                return self.plugin("bsdf", "diffuse").add(v("reflectance", m.reflectance)), False
+            if self.v3:
+                self.note("approximated", f"{what}: Mitsuba 3 has no Oren-Nayar (roughdiffuse); written as diffuse")
+                return self.plugin("bsdf", "diffuse").add(v("reflectance", m.reflectance)), False
+            # mitsuba 0.6 src/bsdfs/roughdiffuse.cpp: Oren-Nayar's sigma (radians) is alpha / sqrt(2).
+            el = self.plugin("bsdf", "roughdiffuse").add(v("reflectance", m.reflectance))
+            if isinstance(sigma, (int, float)):
+                el.add(self.prop("float", "alpha", math.sqrt(2) * math.radians(sigma)))
+            else:
+                self.note("approximated", f"{what}: a textured Oren-Nayar sigma is written as 20 degrees")
+                el.add(self.prop("float", "alpha", math.sqrt(2) * math.radians(20.0)))
+            return el, False
+        if isinstance(m, M.Dielectric):
+            smooth = m.roughness.is_smooth
+            kind = "thindielectric" if m.thin else ("dielectric" if smooth else "roughdielectric")
+            el = self.plugin("bsdf", kind)
+            el.add(self.ior("int_ior", m.eta, what), self.prop("float", "ext_ior", 1.0))
+            if m.thin and not smooth:
+                self.note("approximated", f"{what}: Mitsuba's thin dielectric is smooth; roughness dropped")
+            if not m.thin and not smooth:
+                self.roughness(el, m.roughness, what)
+            if not _is_one(m.reflectance):
+                el.add(v("specular_reflectance", m.reflectance))
+            if not _is_one(m.transmittance):
+                el.add(v("specular_transmittance", m.transmittance))
+            return el, True
+        if isinstance(m, M.Conductor):
+            el = self.plugin("bsdf", "conductor" if m.roughness.is_smooth else "roughconductor")
+            self.conductor_ior(el, m.eta, m.k, m.reflectance, what)
+            if not m.roughness.is_smooth:
+                self.roughness(el, m.roughness, what)
+            return el, False
+        if isinstance(m, M.CoatedDiffuse):
+            if m.model == "pbrt-v3-plastic":
+                el = self.pbrt_v3_plastic(m)
+                if el is not None:
+                    return el, False
+            smooth = m.roughness.is_smooth
+            el = self.plugin("bsdf", "plastic" if smooth else "roughplastic")
+            if m.model != "mitsuba-plastic":
+                self.note("approximated", f"{what}: a {m.model} coated diffuse is written as Mitsuba's "
+                          f"{'plastic' if smooth else 'roughplastic'}", "note")
+            el.add(v("diffuse_reflectance", m.diffuse), self.ior("int_ior", m.eta, what),
+                   self.prop("float", "ext_ior", 1.0))
+            if not _is_one(m.specular):
+                el.add(v("specular_reflectance", m.specular))
+            if not smooth:
+                self.roughness(el, m.roughness, what, textures_ok=not self.v3, anisotropic_ok=False)
+            for fld in ("albedo", "g"):
+                if not _is_zero(getattr(m, fld)):
+                    self.note("dropped", f"{what}: the coat's medium {fld} has no Mitsuba equivalent")
+            return el, False
+        if isinstance(m, M.CoatedConductor):
+            self.note("approximated", f"{what}: a coated conductor is written as Mitsuba's "
+                      f"{'rough' if not m.conductor_roughness.is_smooth else ''}conductor without its coat")
+            base = M.Conductor(name=m.name, eta=m.conductor_eta, k=m.conductor_k, reflectance=m.reflectance,
+                               roughness=m.conductor_roughness)
+            return self.bsdf_core(base)
+        if isinstance(m, M.DiffuseTransmission):
+            if self.v3:
+                self.note("approximated", f"{what}: Mitsuba 3 has no diffuse transmission; written as diffuse "
+                          "(its reflectance)")
+                return self.plugin("bsdf", "diffuse").add(v("reflectance", _mul_values(m.reflectance, m.scale))), False
+            self.note("approximated", f"{what}: written as Mitsuba 0.6 difftrans, which has no reflection")
+            return self.plugin("bsdf", "difftrans").add(v("transmittance", _mul_values(m.transmittance, m.scale))), True
+        if isinstance(m, M.Mix):
+            a, b = m.materials
+            # blendbsdf: weight 1 selects the second nested bsdf, as the canonical amount does.
+            el = self.plugin("bsdf", "blendbsdf").add(v("weight", m.amount, float_only=True))
+            el.add(El("ref", {"id": self.ref(a)}), El("ref", {"id": self.ref(b)}))
+            return el, True
+        if isinstance(m, M.TwoSided):
+            el = self.plugin("bsdf", "twosided").add(El("ref", {"id": self.ref(m.front)}))
+            if m.back is not None and m.back != m.front:
+                el.add(El("ref", {"id": self.ref(m.back)}))
+            return el, True
+        if isinstance(m, M.Interface):
+            return self.plugin("bsdf", "null"), True
+        if isinstance(m, M.Principled):
+            if self.v3:
+                el = self.plugin("bsdf", "principled")
+                for name, val, default in (("base_color", m.base_color, 0.5), ("metallic", m.metallic, 0.0),
+                                           ("roughness", m.roughness, 0.5),
+                                           ("spec_tint", m.specular_tint, 0.0), ("anisotropic", m.anisotropic, 0.0),
+                                           ("sheen", m.sheen, 0.0), ("sheen_tint", m.sheen_tint, 0.0),
+                                           ("clearcoat", m.clearcoat, 0.0), ("clearcoat_gloss", m.clearcoat_gloss, 0.0),
+                                           ("spec_trans", m.spec_trans, 0.0)):
+                    el.add(v(name, val, float_only=name != "base_color"))
+                # mitsuba3 principled.cpp takes eta or specular, not both; eta is the model's.
+                el.add(self.prop("float", "eta", m.eta if isinstance(m.eta, (int, float)) else 1.5))
+                if not _is_zero(m.diff_trans) or not _is_zero(m.flatness) or m.thin:
+                    self.note("approximated", f"{what}: principled thin/flatness/diff_trans are not written "
+                              "(Mitsuba 3 has them only in principledthin)")
+                return el, not _is_zero(m.spec_trans)
+            self.note("approximated", f"{what}: Mitsuba 0.6 has no principled BSDF; written as roughplastic")
+            alpha = float(m.roughness) ** 2 if isinstance(m.roughness, (int, float)) else 0.25
+            return self.bsdf_core(M.CoatedDiffuse(name=m.name, diffuse=m.base_color,
+                                                  roughness=M.Roughness(alpha, alpha), model="mitsuba-plastic"))
+        if isinstance(m, M.Measured) and self.v3:
+            return self.plugin("bsdf", "measured").add(self.prop("string", "filename", self.asset(m.filename))), False
+        if isinstance(m, M.Subsurface):
+            self.note("approximated", f"{what}: subsurface scattering is written as a dielectric boundary only")
+            eta = m.eta if isinstance(m.eta, (int, float)) else 1.33
+            return self.bsdf_core(M.Dielectric(name=m.name, eta=eta, roughness=m.roughness))
+        kind = m.type if isinstance(m, M.Unknown) else type(m).__name__
+        src = m.source_format if isinstance(m, M.Unknown) else ""
+        self.note("approximated", f"{what} ({src} '{kind}') has no {self.version} equivalent; written as diffuse")
+        return self.plugin("bsdf", "diffuse").add(self.prop("float", "reflectance", 0.5)), False
+
+    def pbrt_v3_plastic(self, m: M.CoatedDiffuse) -> El | None:
+        """pbrt-v3 plastic is Kd Lambert + Ks Fresnel-weighted microfacet,
+        uncoupled (pbrt-v3 src/materials/plastic.cpp); Mitsuba's plastic
+        couples them (its diffuse part is attenuated by the coat, about 0.45x
+        for eta 1.5). The exact sum as a blendbsdf: (1 - w) diffuse(Kd / (1 - w))
+        + w roughconductor(Ks / w), the conductor with eta 1/1.5, k 0 being
+        pbrt-v3's FresnelDielectric(1.5, 1) reflection. None when Kd or Ks is
+        a texture (no scale texture in Mitsuba 3) or eta is not 1.5."""
+        kd, ks = self.resolve(m.diffuse), self.resolve(m.specular)
+        if not (isinstance(kd, (int, float, RGB)) and isinstance(ks, (int, float, RGB))):
+            return None
+        if not (isinstance(m.eta, (int, float)) and abs(m.eta - 1.5) < 1e-6) or m.roughness.is_smooth:
+            return None
+        kd_max, ks_max = max(_rgb_of(kd).as_tuple()), max(_rgb_of(ks).as_tuple())
+        if ks_max <= 0:
+            return self.plugin("bsdf", "diffuse").add(self.value("reflectance", kd))
+        w = ks_max / (kd_max + ks_max)
+        spec = self.plugin("bsdf", "roughconductor").add(self.prop("float", "eta", 1 / 1.5), self.prop("float", "k", 0.0))
+        self.roughness(spec, m.roughness, f"material '{m.name}'")
+        spec.add(self.value("specular_reflectance", _mul(ks, 1 / w)))
+        diffuse = self.plugin("bsdf", "diffuse").add(self.value("reflectance", _mul(kd, 1 / (1 - w))))
+        self.note("approximated", f"material '{m.name}': pbrt-v3 plastic written as a blend of diffuse and "
+                  f"rough conductor (weight {fmt(w)}), its uncoupled sum", "note")
+        return self.plugin("bsdf", "blendbsdf").add(self.prop("float", "weight", w), diffuse, spec)
+
+    def ior(self, name: str, eta, what: str) -> El:
+        eta = self.resolve(eta)
+        if isinstance(eta, NamedSpectrum) and eta.name in GLASS_PRESETS:
+            return self.prop("string", name, GLASS_PRESETS[eta.name])
+        if isinstance(eta, (int, float)):
+            return self.prop("float", name, eta)
+        if isinstance(eta, NamedSpectrum) and eta.name in GLASS_ETA:
+            e = GLASS_ETA[eta.name]
+        elif isinstance(eta, SampledSpectrum):
+            e = float(np.interp(550.0, eta.wavelengths, eta.values))
+        elif isinstance(eta, RGB):
+            e = eta.g
+        else:
+            e = 1.5
+        self.note("approximated", f"{what}: Mitsuba takes a single index of refraction; {fmt(e)} written "
+                  "(no dispersion)")
+        return self.prop("float", name, e)
+
+    def conductor_ior(self, el: El, eta, k, reflectance, what: str) -> None:
+        if reflectance is not None:
+            r = self.resolve(reflectance)
+            if isinstance(r, (int, float, RGB)) and self.scene.source_format != "pbrt-v4":
+                # A reflectance without Fresnel falloff (pbrt-v3 mirror: FresnelNoOp
+                # times Kr; Mitsuba conductor 'none' times specular_reflectance).
+                el.add(self.prop("string", "material", "none"))
+                if not _is_one(r):
+                    el.add(self.value("specular_reflectance", r))
+                return
+            if isinstance(r, (int, float, RGB)):
+                # pbrt-v4 conductor "reflectance": eta = 1, k = 2 sqrt(r) / sqrt(1 - r)
+                # (src/pbrt/materials.h ConductorMaterial), written as that IOR.
+                self.note("approximated", f"{what}: pbrt-v4's reflectance is written as the complex IOR that has it "
+                          "at normal incidence (eta 1, k = 2 sqrt(r) / sqrt(1 - r))", "note")
+                el.add(self.value("eta", 1.0 if isinstance(r, (int, float)) else RGB(1, 1, 1)),
+                       self.value("k", _reflectance_k(r)))
+                return
+            self.note("approximated", f"{what}: a textured reflectance is written as a mirror tinted by it")
+            el.add(self.prop("string", "material", "none"), self.value("specular_reflectance", r))
+            return
+        eta, k = self.resolve(eta), self.resolve(k)
+        if eta is None and k is None:
+            # No IOR at all: Mitsuba 3's own default (a perfect mirror).
+            el.add(self.prop("string", "material", "none"))
+            return
+        if (isinstance(eta, NamedSpectrum) and isinstance(k, NamedSpectrum)
+                and eta.name in METAL_PRESETS and k.name == eta.name[:-3] + "k"):
+            el.add(self.prop("string", "material", METAL_PRESETS[eta.name]))
+            return
+        for part, val in (("eta", eta), ("k", k)):
+            if isinstance(val, NamedSpectrum):
+                metal = val.name.split("-")[1] if val.name.startswith("metal-") else None
+                rgb = METAL_RGB.get(metal) if metal else None
+                if rgb is None:
+                    self.note("approximated", f"{what}: named spectrum '{val.name}' unknown to Mitsuba; 1 written")
+                    val = 1.0
+                else:
+                    val = RGB(*rgb[0 if part == "eta" else 1])
+                    self.note("approximated", f"{what}: '{metal}' has no Mitsuba preset; {part} written as RGB "
+                              f"{val.as_tuple()}")
+            elif val is None:
+                val = 0.0 if part == "eta" else 1.0
+            # Mitsuba 3 reads eta/k as unbounded textures (roughconductor.cpp
+            # get_unbounded_texture), so RGB above 1 is kept as it is.
+            el.add(self.value(part, val))
+
+    def uid(self, kind: str, name: str) -> str:
+        """The Mitsuba id of the model's `kind` named `name`."""
+        return self.ids.get((kind, name), name)
+
+    def ref(self, material: str) -> str:
+        if material not in self.scene.materials:
+            self.note("undefined-reference", f"material '{material}' is not defined")
+        return material
+
+    # ------------------------------------------------------------ textures
+
+    def texture(self, t: T.Texture) -> El | None:
+        what = f"texture '{t.name}'"
+        if isinstance(t, T.ImageTexture):
+            el = self.plugin("texture", "bitmap", self.uid("texture", t.name))
+            el.add(self.prop("string", "filename", self.asset(t.filename)))
+            ext = os.path.splitext(t.filename)[1].lower()
+            eight_bit = ext in (".png", ".jpg", ".jpeg", ".tga", ".bmp")
+            if t.encoding == "linear" and eight_bit:
+                if self.v3:
+                    el.add(self.prop("boolean", "raw", True))
+                else:
+                    el.add(self.prop("float", "gamma", 1.0))
+            elif t.encoding == "srgb" and not eight_bit:
+                self.note("approximated", f"{what}: Mitsuba reads float images as linear; the sRGB encoding is ignored")
+            elif t.encoding.startswith("gamma"):
+                g = float(t.encoding.split()[1])
+                if self.v3:
+                    self.note("approximated", f"{what}: Mitsuba 3 decodes 8-bit images with sRGB, not gamma {fmt(g)}")
+                else:
+                    el.add(self.prop("float", "gamma", g))
+            filt = {"point": "nearest"}.get(t.filter, "bilinear")
+            if not self.v3:
+                filt = {"point": "nearest", "bilinear": "trilinear", "trilinear": "trilinear"}.get(t.filter, "ewa")
+            if filt != ("bilinear" if self.v3 else "ewa"):
+                el.add(self.prop("string", "filter_type", filt))
+            wrap = {"repeat": "repeat", "clamp": "clamp", "black": "zero" if not self.v3 else "clamp"}.get(t.wrap, "repeat")
+            if t.wrap == "black" and self.v3:
+                self.note("approximated", f"{what}: Mitsuba 3 has no black wrap mode; clamp written")
+            if wrap != "repeat":
+                el.add(self.prop("string", "wrap_mode", wrap))
+            if not self.v3 and t.max_anisotropy != 20.0:
+                el.add(self.prop("float", "max_anisotropy", t.max_anisotropy))  # 0.6 bitmap.cpp, default 20
+            if t.scale != 1.0 or t.invert:
+                self.note("approximated", f"{what}: Mitsuba bitmaps have no scale or invert; dropped")
+            self.uv_transform(el, t.mapping, what, checker=False)
+            return el
+        if isinstance(t, T.CheckerboardTexture):
+            el = self.plugin("texture", "checkerboard", self.uid("texture", t.name))
+            el.add(self.value("color0", t.tex1), self.value("color1", t.tex2))
+            if t.dimension != 2:
+                self.note("approximated", f"{what}: a 3D checkerboard is written as Mitsuba's 2D one")
+            self.uv_transform(el, t.mapping, what, checker=True)
+            return el
+        if isinstance(t, T.ScaleTexture) and self.v3 and self._bakeable(t):
+            return self.baked_scale(t)
+        if isinstance(t, T.ScaleTexture) and not self.v3:
+            # mitsuba 0.6 src/textures/scale.cpp: a nested texture and a float `scale`.
+            inner = self.resolve(t.tex)
+            sc = self.resolve(t.scale)
+            if not isinstance(sc, (int, float)):
+                self.note("approximated", f"{what}: Mitsuba 0.6 scale takes a float; 1 written")
+                sc = 1.0
+            el = self.plugin("texture", "scale", self.uid("texture", t.name)).add(self.prop("float", "scale", sc))
+            if isinstance(inner, T.TextureRef):
+                el.add(El("ref", {"id": self.uid("texture", inner.name)}))
+            else:
+                el.add(self.value("value", inner))
+            return el
+        return None  # constants, mixes, procedurals: resolved at the place of use
+
+    def _bakeable(self, t: T.ScaleTexture) -> bool:
+        """A constant times an image: Mitsuba 3 has no scale texture, but the
+        product can be written as a new image."""
+        inner = self.resolve(t.tex)
+        return (isinstance(t.scale, (int, float, RGB)) and isinstance(inner, T.TextureRef)
+                and isinstance(self.scene.textures.get(inner.name), T.ImageTexture))
+
+    def baked_scale(self, t: T.ScaleTexture) -> El:
+        from ...assets.images import read_image, write_image
+        from ...scene.spectra import srgb_to_linear
+        img_tex = self.scene.textures[self.resolve(t.tex).name]
+        src = img_tex.filename if os.path.isabs(img_tex.filename) else os.path.join(self.scene.base_dir,
+                                                                                    img_tex.filename)
+        if not os.path.exists(src):
+            self.note("missing-file", f"texture '{t.name}': '{img_tex.filename}' does not exist; not baked")
+            return self.texture(img_tex)
+        img = read_image(src).astype(np.float64)
+        eight_bit = os.path.splitext(src)[1].lower() in (".png", ".jpg", ".jpeg", ".tga", ".bmp")
+        if img_tex.encoding == "srgb" and eight_bit:
+            img = np.vectorize(srgb_to_linear)(img)
+        elif img_tex.encoding.startswith("gamma") and eight_bit:
+            img = img ** float(img_tex.encoding.split()[1])
+        factor = np.asarray(_rgb_of(t.scale).as_tuple()) * img_tex.scale
+        rel = self.out.unique(f"textures/{os.path.splitext(os.path.basename(src))[0]}-{t.name}.exr")
+        write_image(self.out.path(rel), (img * factor).astype(np.float32))
+        self.note("asset", f"texture '{t.name}' ({img_tex.name} times {fmt_list(factor)}) baked into {rel}: "
+                  "Mitsuba 3 has no scale texture", "note")
+        baked = T.ImageTexture(t.name, t.kind, filename=rel, encoding="linear", mapping=img_tex.mapping,
+                               filter=img_tex.filter, wrap=img_tex.wrap)
+        self.asset_files[rel] = rel
+        return self.texture(baked)
+
+    def uv_transform(self, el: El, m: T.UVMapping, what: str, checker: bool) -> None:
+        """The canonical uv' = (su u + du, sv v + dv) (v up) for Mitsuba, whose
+        lookup is at to_uv(u, w) with w = 1 - v (v = 0 at the top row).
+        Solved: t = (su u + du, 1 - sv - dv + sv w). A checkerboard has 2x2
+        checks per unit square in Mitsuba (mitsuba3 src/textures/checkerboard.cpp;
+        0.6 src/textures/checkerboard.cpp likewise) and one check per unit in
+        pbrt, so t = (u'/2, 1/2 - v'/2) for it (the pattern is the same under
+        t -> 1/2 - t)."""
+        if m.kind != "uv":
+            self.note("approximated", f"{what}: '{m.kind}' texture mapping written as uv")
+        if checker:
+            # t = (u'/2, 1/2 - v'/2) up to the pattern's symmetry, with positive
+            # scales: the inverse of the reader's mapping (read.py uv_mapping).
+            su, du, sv, dv = m.su / 2, m.du / 2, m.sv / 2, (1.0 - m.sv - m.dv) / 2
+        else:
+            su, du, sv, dv = m.su, m.du, m.sv, 1.0 - m.sv - m.dv
+        if (su, du, sv, dv) == (1.0, 0.0, 1.0, 0.0):
+            return
+        if self.v3:
+            # Scale then translate (uv' = S uv + d); a 9-value <matrix> is not
+            # read as a 2D affine map by every consumer.
+            el.add(El("transform", {"name": "to_uv"}, [
+                El("scale", {"x": fmt(su), "y": fmt(sv)}), El("translate", {"x": fmt(du), "y": fmt(dv)})]))
+        else:
+            el.add(self.prop("float", "uscale", su), self.prop("float", "vscale", sv),
+                   self.prop("float", "uoffset", du), self.prop("float", "voffset", dv))
+
+    # -------------------------------------------------------------- assets
+
+    def asset(self, filename: str) -> str:
+        if filename in self.asset_files:
+            return self.asset_files[filename]
+        src = filename if os.path.isabs(filename) else os.path.join(self.scene.base_dir, filename)
+        rel = os.path.normpath(filename)
+        if os.path.isabs(filename) or rel.startswith(".."):
+            rel = os.path.join("assets", os.path.basename(filename))
+        rel = self.out.unique(rel)
+        if os.path.exists(src):
+            self.out.copy(src, rel)
+        else:
+            self.note("missing-file", f"'{filename}' does not exist; the reference is written but no file copied")
+        self.asset_files[filename] = rel.replace(os.sep, "/")
+        return self.asset_files[filename]
+
+    def mesh_file(self, mesh: S.MeshData) -> str:
+        key = id(mesh)
+        if key in self.mesh_files:
+            return self.mesh_files[key]
+        if mesh.source_file and mesh.source_format == "ply" and not mesh.loaded and self._ply_copy_ok(mesh):
+            rel = self.asset(mesh.source_file)
+        else:
+            from ...assets.ply import write_ply
+            mesh.load()
+            uvs = mesh.uvs
+            if uvs is not None:
+                uvs = np.column_stack([uvs[:, 0], 1.0 - uvs[:, 1]])  # Mitsuba PLY: v = 0 is the top row
+            stem = os.path.splitext(os.path.basename(mesh.source_file))[0] if mesh.source_file else None
+            self.mesh_count += 1
+            rel = self.out.unique(f"meshes/{stem}.ply" if stem else f"meshes/mesh-{self.mesh_count:04d}.ply")
+            write_ply(self.out.path(rel), mesh.positions, mesh.indices, normals=mesh.normals, uvs=uvs)
+            if mesh.tangents is not None:
+                self.note("dropped", "mesh tangents are not written (Mitsuba computes its own)", "note")
+        self.mesh_files[key] = rel
+        return rel
+
+    def _ply_copy_ok(self, mesh: S.MeshData) -> bool:
+        """A source PLY can be copied when its uv convention is Mitsuba's
+        (a Mitsuba source) or it has no uv at all."""
+        if self.from_mitsuba:
+            return True
+        from ...assets.ply import read_ply_header
+        src = mesh.source_file if os.path.isabs(mesh.source_file) else os.path.join(self.scene.base_dir, mesh.source_file)
+        try:
+            header = read_ply_header(src)
+        except Exception:
+            return False
+        names = {p for el in header.get("elements", []) if el.get("name") == "vertex"
+                 for p in (q.get("name") for q in el.get("properties", []))}
+        return not names & {"u", "v", "s", "t", "texture_u", "texture_v", "texture_s", "texture_t"} and bool(names)
+
+    # -------------------------------------------------------------- shapes
+
+    def shape(self, s: S.Shape, in_group: bool) -> El | None:
+        what = f"shape '{s.name}'" if s.name else f"a {type(s).__name__}"
+        m = np.asarray(s.transform, dtype=np.float64)
+        flip = s.reverse_orientation
+        if isinstance(s, S.SubdivisionSurface):
+            # Mitsuba has no subdivision surfaces; the writer does not subdivide yet.
+            self.note("approximated", f"{what}: a Loop subdivision surface ({s.levels} levels) is written as its "
+                      "control mesh, not subdivided")
+        if isinstance(s, (S.TriangleMesh, S.SubdivisionSurface)):
+            el = self.plugin("shape", "ply").add(self.prop("string", "filename", self.mesh_file(s.mesh)))
+            # pbrt flips a triangle's geometric normal under a handedness-swapping
+            # transform (pbrt-v4 shapes.h Triangle); Mitsuba takes the normal of
+            # the transformed positions. Given vertex normals decide in both.
+            if s.mesh.normals is None and _det3(m) < 0:
+                flip = not flip
+            el.add(self.transform("to_world", m))
+        elif isinstance(s, S.Sphere):
+            el = self.plugin("shape", "sphere").add(self.prop("float", "radius", s.radius))
+            if s.z_min is not None or s.z_max is not None or s.phi_max != 360.0:
+                self.note("approximated", f"{what}: a partial sphere (zmin/zmax/phimax) is written whole")
+            el.add(self.transform("to_world", m))
+        elif isinstance(s, S.Disk):
+            if s.inner_radius or s.phi_max != 360.0:
+                self.note("approximated", f"{what}: Mitsuba disks are full; inner radius and phimax dropped")
+            local = np.diag([s.radius, s.radius, 1.0, 1.0])
+            local[2, 3] = s.height
+            if s.radius != 1.0 or s.height:
+                self.note("approximated", f"{what}: the disk's radius and height are folded into to_world "
+                          "(Mitsuba's disk has radius 1 at z = 0)", "note")
+            el = self.plugin("shape", "disk").add(self.transform("to_world", m @ local))
+        elif isinstance(s, S.Cylinder):
+            self.note("approximated", f"{what}: written as Mitsuba's cylinder from p0 to p1", "note")
+            if s.phi_max != 360.0:
+                self.note("approximated", f"{what}: Mitsuba cylinders are full; phimax dropped")
+            el = self.plugin("shape", "cylinder").add(
+                El("point", {"name": "p0", "x": "0", "y": "0", "z": fmt(s.z_min)}),
+                El("point", {"name": "p1", "x": "0", "y": "0", "z": fmt(s.z_max)}),
+                self.prop("float", "radius", s.radius), self.transform("to_world", m))
+        elif isinstance(s, S.Rectangle):
+            el = self.plugin("shape", "rectangle").add(self.transform("to_world", m))
+        elif isinstance(s, S.Cube):
+            el = self.plugin("shape", "cube").add(self.transform("to_world", m))
+        else:
+            kind = s.type if isinstance(s, S.UnknownShape) else type(s).__name__
+            self.note("dropped", f"{what}: '{kind}' has no {self.version} shape; not written")
+            return None
+        if not isinstance(s, (S.TriangleMesh, S.SubdivisionSurface)) and _det3(m) < 0:
+            flip = not flip
+        if s.name and s.name not in self.shape_ids:
+            self.shape_ids.add(s.name)
+            el.attrs["id"] = s.name
+        if flip:
+            el.add(self.prop("boolean", "flip_normals", True))
+        if s.transform_end is not None and not np.array_equal(s.transform_end, s.transform):
+            self.note("dropped", f"{what}: motion blur is not written (the start transform is used)")
+        material = s.material
+        if material is not None:
+            bsdf_ref = El("ref", {"id": self.ref(material)})
+            if s.alpha is not None:
+                alpha = self.resolve(s.alpha)
+                bsdf_ref = self.plugin("bsdf", "mask").add(self.value("opacity", alpha), bsdf_ref)
+            el.add(bsdf_ref)
+        elif not self.from_mitsuba:
+            # pbrt's default material is a two-sided diffuse 0.5.
+            el.add(self.plugin("bsdf", "twosided").add(self.plugin("bsdf", "diffuse")))
+        if s.emission is not None:
+            if in_group:
+                self.note("dropped", f"{what}: Mitsuba does not allow emitters in shape groups; emission dropped")
+            else:
+                el.add(self.area_emitter(s))
+        if s.media is not None:
+            if s.media.inside:
+                el.add(El("ref", {"name": "interior", "id": self.uid("medium", s.media.inside)}))
+            if s.media.outside:
+                el.add(El("ref", {"name": "exterior", "id": self.uid("medium", s.media.outside)}))
+        return el
+
+    def area_emitter(self, s: S.Shape) -> El:
+        e = s.emission
+        scale = e.scale * self.exposure
+        if e.power is not None:
+            from ...passes.power import area_power_scale
+            scale *= area_power_scale(s, e)
+            self.note("approximated", "area light power resolved into radiance with the shape's area", "note")
+        if e.two_sided:
+            self.note("approximated", "Mitsuba area lights are one-sided; the two-sided emission is written "
+                      "from the front side only")
+        if e.filename:
+            self.note("dropped", f"area light image '{e.filename}' is not written; its constant radiance is")
+        if scale != 1.0:
+            self.note("approximated", f"area light scale {fmt(scale)} folded into its radiance", "note")
+        return self.plugin("emitter", "area").add(self.emission("radiance", e.radiance, scale))
+
+    # -------------------------------------------------------------- lights
+
+    def light(self, light: L.Light) -> El | None:
+        scale = light.scale * self.exposure
+        if scale != light.scale:
+            self.note("approximated", f"film exposure {fmt(self.exposure)} folded into the light scales", "note")
+        m = np.asarray(light.transform, dtype=np.float64)
+        if light.medium:
+            self.note("dropped", "Mitsuba emitters take the medium of their surroundings; the light's medium is not written", "note")
+        if isinstance(light, (L.PointLight, L.SpotLight)):
+            if light.power is not None:
+                from ...passes.power import light_power_scale
+                scale *= light_power_scale(light)
+                self.note("approximated", "light power resolved into an intensity scale", "note")
+            if scale != 1.0:
+                self.note("approximated", f"light scale {fmt(scale)} folded into its intensity", "note")
+            if isinstance(light, L.PointLight):
+                el = self.plugin("emitter", "point")
+                if light.radius:
+                    self.note("approximated", "Mitsuba point lights have no radius")
+            else:
+                el = self.plugin("emitter", "spot")
+                el.add(self.prop("float", "cutoff_angle", light.cone_angle),
+                       self.prop("float", "beam_width", max(light.cone_angle - light.cone_delta, 0.0)))
+                if light.falloff != "linear":
+                    self.note("approximated", f"spot falloff: the {light.falloff} profile is written as Mitsuba's "
+                              "linear one", "note")
+            return el.add(self.emission("intensity", light.intensity, scale),
+                          self.transform("to_world", m))
+        if isinstance(light, L.DistantLight):
+            if light.power is not None:
+                scale *= light.power
+                self.note("approximated", "distant light illuminance resolved into an irradiance scale", "note")
+            if scale != 1.0:
+                self.note("approximated", f"light scale {fmt(scale)} folded into its irradiance", "note")
+            # Mitsuba's directional emitter sends light along +z of to_world, as the model does.
+            return self.plugin("emitter", "directional").add(
+                self.emission("irradiance", light.irradiance, scale),
+                self.transform("to_world", m))
+        if isinstance(light, L.EnvironmentLight):
+            if light.illuminance is not None:
+                self.note("dropped", "an environment illuminance target is not written (Mitsuba has none)")
+            if light.portal is not None:
+                self.note("dropped", "Mitsuba has no light portals")
+            if not light.filename:
+                if scale != 1.0:
+                    self.note("approximated", f"light scale {fmt(scale)} folded into its radiance", "note")
+                return self.plugin("emitter", "constant").add(
+                    self.emission("radiance", light.radiance, scale))
+            el = self.plugin("emitter", "envmap").add(self.prop("string", "filename", self.envmap(light)))
+            rad = self.resolve(light.radiance)
+            if isinstance(rad, (int, float)):
+                scale *= rad
+            elif isinstance(rad, RGB):
+                if not rad.r == rad.g == rad.b:
+                    self.note("approximated", "Mitsuba cannot tint an environment map; the tint's luminance is used")
+                scale *= rad.luminance()
+            if not isinstance(rad, (int, float, RGB)):
+                self.note("approximated", "a spectral tint of an environment map is dropped")
+            elif not _is_one(rad):
+                self.note("approximated", "the environment map's radiance factor is written as its scale", "note")
+            if scale != 1.0:
+                el.add(self.prop("float", "scale", scale))
+            return el.add(self.transform("to_world", m @ ENV_A))
+        if isinstance(light, (L.SunLight, L.SkyLight)):
+            if not self.v3:
+                el = self.plugin("emitter", "sun" if isinstance(light, L.SunLight) else "sky")
+                el.add(El("vector", {"name": "sunDirection", **dict(zip("xyz", map(fmt, light.direction)))}),
+                       self.prop("float", "turbidity", light.turbidity))
+                if scale != 1.0:
+                    el.add(self.prop("float", "scale", scale))
+                if light.model != "preetham":
+                    self.note("approximated", f"{light.model} sun/sky written as Mitsuba 0.6's Preetham model")
+                return el
+            el = self.plugin("emitter", "sunsky")
+            el.add(El("vector", {"name": "sun_direction", **dict(zip("xyz", map(fmt, light.direction)))}),
+                   self.prop("float", "turbidity", light.turbidity))
+            if isinstance(light, L.SunLight):
+                el.add(self.prop("float", "sky_scale", 0.0), self.prop("float", "sun_scale", scale))
+            else:
+                el.add(self.prop("float", "sun_scale", 0.0), self.prop("float", "sky_scale", scale))
+            self.note("approximated", f"{type(light).__name__} written as Mitsuba 3 sunsky (Hosek-Wilkie) with the "
+                      "other part off")
+            return el
+        kind = light.type if isinstance(light, L.UnknownLight) else type(light).__name__
+        self.note("dropped", f"light '{kind}' has no {self.version} emitter; not written")
+        return None
+
+    def envmap(self, light: L.EnvironmentLight) -> str:
+        if light.mapping == "equirect" and not self.v3:
+            return self.asset(light.filename)
+        from ...assets import envmap as EM
+        from ...assets.images import read_image, write_image
+        from ...passes.textures import EIGHT_BIT_EXTS, decode
+        src = light.filename if os.path.isabs(light.filename) else os.path.join(self.scene.base_dir, light.filename)
+        if not os.path.exists(src):
+            self.note("missing-file", f"environment map '{light.filename}' does not exist; not converted")
+            return light.filename
+        conv = read_image(src)
+        if os.path.splitext(src)[1].lower() in EIGHT_BIT_EXTS:  # the EXR written below is linear
+            conv = decode(conv, light.encoding).astype(np.float32)
+        if light.mapping != "equirect":
+            conv = EM.equal_area_to_equirect(conv)
+        if self.v3:  # Mitsuba 3 reads row j at theta = pi j/(h-1), pbrt at pi (j+0.5)/h (assets/envmap.py)
+            conv = EM.equirect_to_mitsuba3(conv)
+        stem = os.path.splitext(os.path.basename(light.filename))[0]
+        rel = self.out.unique(f"textures/{stem}-{'mitsuba3' if self.v3 else 'equirect'}.exr")
+        write_image(self.out.path(rel), conv)
+        rows = " (rows placed as Mitsuba 3 reads them)" if self.v3 else ""
+        self.note("asset", f"environment map '{light.filename}' resampled from {light.mapping} to equirect{rows}: {rel}",
+                  "note")
+        return rel
+
+    # -------------------------------------------------------------- media
+
+    def medium(self, name: str, m: MD.Medium) -> El:
+        what = f"medium '{name}'"
+        if isinstance(m, MD.GridMedium):
+            self.note("approximated", f"{what}: grid media are written as homogeneous with the mean density")
+            dens = float(np.mean(m.density)) if m.density is not None else 1.0
+        elif isinstance(m, MD.UnknownMedium):
+            self.note("approximated", f"{what}: '{m.type}' written as homogeneous")
+            dens = 1.0
+        else:
+            dens = 1.0
+        if m.preset:
+            self.note("approximated", f"{what}: the measured preset '{m.preset}' is not written; its coefficients are")
+        if not _is_zero(m.emission):
+            self.note("dropped", f"{what}: emissive media are not written")
+        el = self.plugin("medium", "homogeneous", self.uid("medium", name))
+        sa, ss = _rgb_of(self.resolve(m.sigma_a)), _rgb_of(self.resolve(m.sigma_s))
+        if sa is None or ss is None:
+            self.note("approximated", f"{what}: spectral coefficients written as 1")
+            sa, ss = sa or RGB(1, 1, 1), ss or RGB(1, 1, 1)
+        if self.v3:
+            # mitsuba3 src/media/homogeneous.cpp: sigma_t and albedo.
+            st = RGB(sa.r + ss.r, sa.g + ss.g, sa.b + ss.b)
+            alb = RGB(*(s / t if t > 0 else 0.0 for s, t in zip(ss.as_tuple(), st.as_tuple())))
+            scale = m.scale * dens
+            # An <rgb> is read as a bounded reflectance (values in [0, 1]) by
+            # Mitsuba 3's homogeneous medium; a <float> is not. A grey sigma_t
+            # is written as a float, a coloured one above 1 as rgb / max with
+            # the max moved into `scale`.
+            if st.r == st.g == st.b:
+                sigma_t = st.r
+            elif max(st.as_tuple()) > 1.0:
+                peak = max(st.as_tuple())
+                sigma_t, scale = st.scaled(1.0 / peak), scale * peak
+                self.note("approximated", f"{what}: sigma_t {st.as_tuple()} written as rgb / max with the max "
+                          f"({fmt(peak)}) in scale (Mitsuba 3 bounds <rgb> to [0, 1] there)", "note")
+            else:
+                sigma_t = st
+            el.add(self.value("albedo", alb.r if alb.r == alb.g == alb.b else alb), self.value("sigma_t", sigma_t))
+        else:
+            # mitsuba 0.6 src/medium/homogeneous.cpp: sigmaA and sigmaS.
+            el.add(self.value("sigma_a", sa), self.value("sigma_s", ss))
+            scale = m.scale * dens
+        if scale != 1.0:
+            el.add(self.prop("float", "scale", scale))
+        if m.g:
+            el.add(self.plugin("phase", "hg").add(self.prop("float", "g", m.g)))
+        else:
+            el.add(self.plugin("phase", "isotropic"))
+        return el
+
+    # ------------------------------------------------------ render options
+
+    def sensor(self) -> El:
+        o = self.scene.options
+        c, film = o.camera, o.film
+        to_world = np.asarray(c.transform, dtype=np.float64) @ CAMERA_MIRROR
+        if c.projection == "perspective":
+            el = self.plugin("sensor", "thinlens" if c.lens_radius > 0 else "perspective")
+            el.add(self.prop("float", "fov", c.fov), self.prop("string", "fov_axis", c.fov_axis))
+            if c.lens_radius > 0:
+                el.add(self.prop("float", "aperture_radius", c.lens_radius),
+                       self.prop("float", "focus_distance", c.focus_distance))
+            elif c.focus_distance != 1e6:
+                # Mitsuba's projective cameras read focus_distance even without a lens (mitsuba3 sensor.h).
+                el.add(self.prop("float", "focus_distance", c.focus_distance))
+        elif c.projection == "orthographic":
+            el = self.plugin("sensor", "orthographic")
+            # Mitsuba's orthographic film spans [-1, 1] along x (mitsuba3
+            # src/sensors/orthographic.cpp); pbrt's spans [-1, 1] along the
+            # shorter axis: scale the frame by the aspect for a landscape film.
+            aspect = film.width / film.height
+            s = max(aspect, 1.0)
+            to_world = to_world @ np.diag([s, s, 1.0, 1.0])
+            if c.lens_radius > 0:
+                self.note("dropped", "orthographic depth of field is not written")
+        elif c.projection == "spherical" and not self.v3:
+            el = self.plugin("sensor", "spherical")
+        else:
+            self.note("approximated", f"camera '{c.projection}' has no {self.version} sensor; written as perspective")
+            el = self.plugin("sensor", "perspective").add(self.prop("float", "fov", 90.0),
+                                                          self.prop("string", "fov_axis", "smaller"))
+        ppo = c.params.get("mitsuba:principal_point_offset")
+        if ppo is not None and self.v3 and c.projection == "perspective":
+            el.add(self.prop("float", "principal_point_offset_x", ppo[0]),
+                   self.prop("float", "principal_point_offset_y", ppo[1]))
+        if c.screen_window is not None:
+            self.note("dropped", "a screen window is not written (Mitsuba sensors have none)")
+        if c.frame_aspect_ratio is not None:
+            self.note("dropped", "a frame aspect ratio is not written")
+        if c.near_clip is not None:
+            el.add(self.prop("float", "near_clip", c.near_clip))
+        if c.far_clip is not None:
+            el.add(self.prop("float", "far_clip", c.far_clip))
+        if (c.shutter_open, c.shutter_close) != (0.0, 1.0) and c.transform_end is not None:
+            self.note("dropped", "camera motion blur is not written")
+        el.add(self.transform("to_world", to_world))
+        el.add(self.sampler(), self.film())
+        if c.medium:
+            el.add(El("ref", {"id": self.uid("medium", c.medium)}))
+        return el
+
+    def film(self) -> El:
+        f = self.scene.options.film
+        if f.filename:
+            self.note("dropped", f"output file name '{f.filename}': Mitsuba scene files name no output", "note")
+        ldr = f.kind == "ldr" and not self.v3  # Mitsuba 3 has no ldrfilm
+        if f.kind == "ldr" and self.v3:
+            self.note("approximated", "an ldrfilm (tone-mapped 8-bit output) is written as hdrfilm", "note")
+        el = self.plugin("film", "ldrfilm" if ldr else "hdrfilm").add(self.prop("integer", "width", f.width),
+                                                self.prop("integer", "height", f.height))
+        if f.crop is not None:
+            x0, x1, y0, y1 = f.crop
+            ox, oy = int(math.ceil(f.width * x0 - 0.5)), int(math.ceil(f.height * y0 - 0.5))
+            ex, ey = int(math.ceil(f.width * x1 - 0.5)), int(math.ceil(f.height * y1 - 0.5))
+            el.add(self.prop("integer", "crop_offset_x", ox), self.prop("integer", "crop_offset_y", oy),
+                   self.prop("integer", "crop_width", max(ex - ox, 1)), self.prop("integer", "crop_height", max(ey - oy, 1)))
+        # Output-encoding properties each film reads (mitsuba3 src/films/hdrfilm.cpp;
+        # 0.6 src/films/hdrfilm.cpp, ldrfilm.cpp).
+        film_props = {"pixel_format", "component_format", "file_format", "sample_border"} if self.v3 else \
+            {"pixel_format", "component_format", "file_format", "banner", "high_quality_edges", "attach_log"} | \
+            ({"gamma", "tonemap_method", "key", "burn"} if ldr else set())
+        for key, val in sorted(f.params.items()):
+            name = key[len("mitsuba:"):] if key.startswith("mitsuba:") else None
+            if not self.v3 and name in film_props:
+                tag = "boolean" if isinstance(val, bool) else "float" if isinstance(val, (int, float)) else "string"
+                el.add(self.prop(tag, name, val))
+            elif name == "file_format" and val not in ("openexr", "exr", "rgbe", "pfm") and not ldr:
+                self.note("dropped", f"film output format '{val}' is not an hdrfilm format; not written", "note")
+            elif name in film_props:
+                el.add(self.prop("boolean" if isinstance(val, bool) else "string", name, val))
+            else:
+                self.note("dropped", f"film parameter {key} is not written", "note")
+        if f.kind not in ("rgb", "hdr", "ldr"):
+            self.note("approximated", f"a '{f.kind}' film is written as an RGB hdrfilm")
+        if ldr and f.exposure != 1.0:
+            el.add(self.prop("float", "exposure", math.log2(f.exposure)))
+        el.add(self.rfilter())
+        return el
+
+    def rfilter(self) -> El:
+        f = self.scene.options.filter
+        if f.kind == "box":
+            if f.radius != (0.5, 0.5):
+                self.note("approximated", f"box filter radius {f.radius}: Mitsuba's box filter has radius 0.5", "note")
+            return self.plugin("rfilter", "box")
+        if f.kind == "triangle":
+            el = self.plugin("rfilter", "tent")
+            if f.radius[0] != f.radius[1]:
+                self.note("approximated", "Mitsuba's tent filter is isotropic; the x radius is used", "note")
+            return el.add(self.prop("float", "radius", f.radius[0]))
+        if f.kind == "gaussian":
+            # Mitsuba's gaussian is truncated at 4 standard deviations (mitsuba3 src/rfilters/gaussian.cpp).
+            if abs(f.radius[0] - 4 * f.sigma) > 1e-6:
+                self.note("approximated", f"gaussian filter radius {fmt(f.radius[0])}: Mitsuba truncates at 4 sigma",
+                          "note")
+            return self.plugin("rfilter", "gaussian").add(self.prop("float", "stddev", f.sigma))
+        if f.kind == "mitchell":
+            return self.plugin("rfilter", "mitchell").add(self.prop("float", "B", f.b), self.prop("float", "C", f.c))
+        if f.kind == "lanczos":
+            return self.plugin("rfilter", "lanczos").add(self.prop("integer", "lobes", max(1, round(f.tau))))
+        self.note("approximated", f"pixel filter '{f.kind}' written as gaussian")
+        return self.plugin("rfilter", "gaussian")
+
+    def sampler(self) -> El:
+        s = self.scene.options.sampler
+        kind = s.kind
+        original = s.params.get("mitsuba:sampler")
+        known = {"independent", "stratified", "multijitter", "orthogonal", "ldsampler"} if self.v3 else \
+            {"independent", "stratified", "ldsampler", "halton", "hammersley", "sobol"}
+        if original in known:
+            kind = original  # the Mitsuba source's own sampler
+        if kind not in known:
+            target = {"zsobol": "sobol", "paddedsobol": "sobol", "pmj02bn": "ldsampler"}.get(kind, kind)
+            if target not in known:
+                target = "independent" if kind == "random" else ("multijitter" if self.v3 else "ldsampler")
+            self.note("approximated", f"sampler '{kind}' written as Mitsuba's '{target}'", "note")
+            kind = target
+        el = self.plugin("sampler", kind).add(self.prop("integer", "sample_count", s.spp))
+        if s.seed is not None:
+            el.add(self.prop("integer", "seed", s.seed))
+        if kind == "stratified" and self.v3 and not s.jitter:
+            el.add(self.prop("boolean", "jitter", False))
+        for k in sorted(s.params):
+            if k == "mitsuba:dimension" and not self.v3 and kind in ("ldsampler", "stratified"):
+                el.add(self.prop("integer", "dimension", s.params[k]))  # 0.6 src/samplers/ldsampler.cpp
+            elif k != "mitsuba:sampler" and not k.startswith("stratified:"):
+                self.note("dropped", f"sampler parameter {k} is not written", "note")
+        return el
+
+    def integrator(self) -> El:
+        i = self.scene.options.integrator
+        has_media = bool(self.scene.media)
+        kinds = {"path", "volpath", "direct", "volpathmis", "ptracer", "aov"} if self.v3 else \
+            {"path", "volpath", "volpath_simple", "direct", "bdpt", "ptracer", "photonmapper", "mlt", "pssmlt", "erpt"}
+        kind = {"sppm": "sppm" if not self.v3 else "path", "mlt": "mlt" if not self.v3 else "path"}.get(i.kind, i.kind)
+        if kind not in kinds:
+            target = "volpath" if has_media else "path"
+            self.note("approximated", f"integrator '{i.kind}' written as Mitsuba's '{target}'")
+            kind = target
+        elif kind == "path" and has_media:
+            self.note("approximated", "the scene has media: integrator 'path' written as 'volpath'", "note")
+            kind = "volpath"
+        if kind == "direct" and _has_specular(self.scene):
+            # pbrt-v3 directlighting follows mirror and glass bounces; Mitsuba's
+            # direct integrator does not (mitsuba3 src/integrators/direct.cpp).
+            self.note("approximated", f"direct lighting written as Mitsuba path with max_depth {i.max_depth + 1}: the "
+                      "scene has specular surfaces that direct lighting follows; indirect diffuse light is added")
+            kind = "volpath" if has_media else "path"
+        el = self.plugin("integrator", kind)
+        if kind == "direct":
+            for k, val in sorted(i.params.items()):
+                name = k[len("mitsuba:"):] if k.startswith("mitsuba:") else None
+                if name in ("emitter_samples", "bsdf_samples", "shading_samples", "hide_emitters"):
+                    el.add(self.prop("boolean" if isinstance(val, bool) else "integer", name, val))
+                else:
+                    self.note("dropped", f"integrator parameter {k} is not written", "note")
+            return el
+        # Mitsuba's max_depth counts path vertices: pbrt's bounces plus one (-1: unlimited).
+        depth = -1 if i.max_depth < 0 else i.max_depth + 1
+        el.add(self.prop("integer", "max_depth", depth))
+        # Parameters each version's path/volpath reads (mitsuba3 src/integrators/path.cpp,
+        # 0.6 src/integrators/path/path.cpp).
+        known = {"rr_depth": "integer", "hide_emitters": "boolean"}
+        if not self.v3:
+            known["strict_normals"] = "boolean"
+        for k, val in sorted(i.params.items()):
+            name = k[len("mitsuba:"):] if k.startswith("mitsuba:") else None
+            if name in known:
+                el.add(self.prop(known[name], name, val))
+            else:
+                self.note("dropped", f"integrator parameter {k} is not written", "note")
+        return el
+
+    # --------------------------------------------------------------- scene
+
+    def run(self) -> str:
+        sc = self.scene
+        root = El("scene", {"version": "3.0.0" if self.v3 else "0.6.0"})
+        root.add(self.integrator(), self.sensor())
+        for t in sc.textures.values():
+            root.add(self.texture(t))
+        for name in _material_order(sc):
+            root.add(self.bsdf(sc.materials[name], name))
+        for name, med in sc.media.items():
+            root.add(self.medium(name, med))
+        for light in sc.lights:
+            root.add(self.light(light))
+        for g in sc.groups.values():
+            group = self.plugin("shape", "shapegroup", self.uid("group", g.name))
+            for s in g.shapes:
+                group.add(self.shape(s, True))
+            root.add(group)
+        for s in sc.shapes:
+            root.add(self.shape(s, False))
+        for inst in sc.instances:
+            if inst.transform_end is not None and not np.array_equal(inst.transform, inst.transform_end):
+                self.note("dropped", f"instance of '{inst.group}': motion blur is not written")
+            root.add(self.plugin("shape", "instance").add(El("ref", {"id": self.uid("group", inst.group)}),
+                                                         self.transform("to_world", inst.transform)))
+        head = f"<!-- Converted by sceneport from {sc.source_format or 'the canonical model'} to {self.version} -->"
+        return '<?xml version="1.0" encoding="utf-8"?>\n' + head + "\n" + "\n".join(root.render()) + "\n"
+
+
+def _material_order(scene: Scene) -> list[str]:
+    """Materials in an order where a bsdf comes after the ones it refers to
+    (Mitsuba resolves <ref> in document order)."""
+    order, seen = [], set()
+
+    def visit(name, stack=()):
+        if name in seen or name not in scene.materials:
+            return
+        if name in stack:
+            raise SceneError(f"material '{name}' refers to itself through mix/twosided")
+        m = scene.materials[name]
+        deps = m.materials if isinstance(m, M.Mix) else (m.front, m.back) if isinstance(m, M.TwoSided) else ()
+        for dep in deps:
+            if dep:
+                visit(dep, stack + (name,))
+        seen.add(name)
+        order.append(name)
+
+    for n in scene.materials:
+        visit(n)
+    return order
+
+
+def _has_specular(scene: Scene) -> bool:
+    """Whether any material has a perfectly specular lobe (mirror, glass)."""
+    return any(isinstance(m, (M.Dielectric, M.Conductor)) and m.roughness.is_smooth for m in scene.materials.values())
+
+
+def _mul(a, b):
+    if isinstance(a, (int, float)) and isinstance(b, (int, float)):
+        return a * b
+    ra = a if isinstance(a, RGB) else RGB(a, a, a)
+    rb = b if isinstance(b, RGB) else RGB(b, b, b)
+    return RGB(ra.r * rb.r, ra.g * rb.g, ra.b * rb.b)
+
+
+def _mul_values(a, b):
+    if isinstance(b, (int, float)) and b == 1.0:
+        return a
+    if isinstance(a, (int, float, RGB)) and isinstance(b, (int, float, RGB)):
+        return _mul(a, b)
+    return a
+
+
+def _reflectance_k(r):
+    def one(x):
+        x = min(max(float(x), 0.0), 0.9999)
+        return 2 * math.sqrt(x) / math.sqrt(1 - x)
+    if isinstance(r, (int, float)):
+        return one(r)
+    return RGB(one(r.r), one(r.g), one(r.b))
+
+
+def _rgb_of(v):
+    if isinstance(v, (int, float)):
+        return RGB(v, v, v)
+    if isinstance(v, RGB):
+        return v
+    return None
+
+
+def _named_rgb(name: str) -> RGB | None:
+    if name.startswith("metal-"):
+        parts = name.split("-")
+        data = METAL_RGB.get(parts[1])
+        if data:
+            return RGB(*(data[0] if parts[2] == "eta" else data[1]))
+    if name in GLASS_ETA:
+        return RGB(GLASS_ETA[name], GLASS_ETA[name], GLASS_ETA[name])
+    if name.startswith("stdillum-") or name == "illum-acesD60":
+        return RGB(1.0, 1.0, 1.0)  # illuminants are normalised to luminance 1; their colour is dropped
+    return None
+
+
+def write(scene: Scene, out: Output, version: str, diagnostics: Diagnostics, main_name: str = "scene.xml") -> str:
+    """Write `scene` as `main_name` into `out`; returns the main file's name."""
+    w = _Writer(scene, out, version, diagnostics, main_name)
+    text = w.run()
+    out.write_text(main_name, text)
+    return main_name

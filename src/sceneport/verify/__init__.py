@@ -1,0 +1,1 @@
+"""Verification: rendering scenes with the installed renderers and comparing the images."""
