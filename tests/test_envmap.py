@@ -541,3 +541,115 @@ def test_missing_file_and_bad_writes(tmp_path):
         write_image(tmp_path / "a.tiff", np.zeros((3, 3, 3)))
     with pytest.raises(SceneError):
         write_image(tmp_path / "no" / "dir" / "a.exr", np.zeros((3, 3, 3)))
+
+
+# ---------------------------------------------------------------------------
+# orientations: the formats' light frames and Mitsuba 3's rows
+# ---------------------------------------------------------------------------
+
+
+def test_mitsuba_frame_is_an_exact_reflection():
+    """FRAMES["mitsuba-3"] maps Mitsuba's light space to the canonical one
+    with no resampling: the (u, v) Mitsuba computes (mitsuba3
+    src/emitters/envmap.cpp direction_to_uv: atan2(x, -z)/2pi, acos(y)/pi)
+    equal the canonical (u, v) of the mapped direction."""
+    F = E.FRAMES["mitsuba-3"][:3, :3]
+    assert np.array_equal(F @ F.T, np.eye(3)) and round(np.linalg.det(F)) == -1
+    rng = np.random.default_rng(3)
+    m = rng.normal(size=(5000, 3))
+    m /= np.linalg.norm(m, axis=-1, keepdims=True)
+    u_mi = np.mod(np.arctan2(m[:, 0], -m[:, 2]) / (2 * math.pi), 1.0)
+    v_mi = np.arccos(m[:, 1]) / math.pi
+    u, v = direction_to_equirect_uv(m @ F.T)
+    np.testing.assert_allclose(np.stack([u, v]), np.stack([u_mi, v_mi]), atol=1e-12)
+    np.testing.assert_allclose(E.mitsuba_uv_to_direction(u_mi, v_mi), m, atol=1e-12)
+    R = np.eye(4)  # any light-to-world: `for` and `from` are inverse
+    R[:3, :3] = np.linalg.qr(rng.normal(size=(3, 3)))[0]
+    np.testing.assert_allclose(E.light_to_world_from("mitsuba-3", E.light_to_world_for("mitsuba-3", R)), R,
+                               atol=1e-12)
+
+
+def test_mitsuba_reader_and_writer_use_the_same_frame():
+    from sceneport.formats.mitsuba import read as MR, write as MW
+    np.testing.assert_array_equal(MW.ENV_A, E.FRAMES["mitsuba-3"])
+    np.testing.assert_array_equal(MR.ENV_A, E.FRAMES["mitsuba-3"])
+
+
+def _mitsuba():
+    try:  # OpenEXR before mitsuba (see tests/test_sky.py)
+        import OpenEXR  # noqa: F401
+    except ImportError:
+        pass
+    mi = pytest.importorskip("mitsuba", reason="Mitsuba 3 (pip install mitsuba) is the reference")
+    mi.set_variant("scalar_rgb")
+    return mi
+
+
+def _mitsuba_eval(mi, path, directions, to_world=None):
+    env = mi.load_dict({"type": "envmap", "filename": str(path),
+                        **({"to_world": mi.ScalarTransform4f(to_world.tolist())} if to_world is not None else {})})
+    out = []
+    for d in directions:
+        si = mi.SurfaceInteraction3f()
+        si.wi = mi.Vector3f(*(-np.asarray(d, float)))
+        out.append(env.eval(si)[0])
+    return np.array(out)
+
+
+def test_mitsuba3_reads_row_j_at_theta_pi_j_over_h_minus_1(tmp_path):
+    """The fact `equirect_to_mitsuba3` rests on, asked of Mitsuba 3 itself: a
+    map whose value is its row index reads theta/pi * (h - 1) at polar
+    angle theta (pbrt would read theta/pi * h - 0.5)."""
+    mi = _mitsuba()
+    h, w = 16, 32
+    write_image(tmp_path / "rows.exr", np.repeat(np.arange(h, dtype=np.float32)[:, None], w, 1))
+    theta = np.radians([0.0, 5.0, 30.0, 60.0, 90.0, 150.0, 180.0])
+    dirs = np.stack([np.sin(theta), np.cos(theta), np.zeros_like(theta)], -1)  # Mitsuba: +y up
+    np.testing.assert_allclose(_mitsuba_eval(mi, tmp_path / "rows.exr", dirs), theta / math.pi * (h - 1),
+                               atol=2e-3)
+
+
+def test_converted_map_shows_the_canonical_radiance_in_mitsuba3(tmp_path):
+    """A smooth canonical map (pbrt rows), converted with
+    `equirect_to_mitsuba3` and given `light_to_world_for("mitsuba-3", I)`,
+    evaluates in Mitsuba 3 to the canonical radiance in every direction
+    (measured with 400 directions: mean error 0.10%, max 1.3% within 8
+    degrees of a pole, where pbrt's reading is itself clamped to the first
+    row's centre, 0.5% elsewhere); the map copied as it is: mean 0.70%, max
+    2.7%."""
+    mi = _mitsuba()
+    h, w = 32, 64
+    f = lambda p: 1.0 + 0.5 * p[..., 0] + 0.3 * p[..., 1] + 0.4 * p[..., 2] ** 2  # noqa: E731
+    canonical = f(_equirect_centres(h, w))[..., None].repeat(3, -1).astype(np.float32)
+    write_image(tmp_path / "m.exr", E.equirect_to_mitsuba3(canonical))
+    write_image(tmp_path / "raw.exr", canonical)
+    rng = np.random.default_rng(8)
+    d = rng.normal(size=(400, 3))
+    d /= np.linalg.norm(d, axis=-1, keepdims=True)
+    to_world = E.light_to_world_for("mitsuba-3", np.eye(4))
+    want = f(d)
+    got = _mitsuba_eval(mi, tmp_path / "m.exr", d, to_world)
+    raw = _mitsuba_eval(mi, tmp_path / "raw.exr", d, to_world)
+    err, raw_err = np.abs(got / want - 1), np.abs(raw / want - 1)
+    assert err.max() < 0.02 and err.mean() < 2e-3, (err.max(), err.mean())
+    assert raw_err.mean() > 4 * err.mean()
+
+
+def test_mitsuba3_rows_keep_power_constants_and_round_trip(smooth_equirect):
+    """Both ways the power (as each renderer reads its map) is kept, a
+    constant map stays the same constant, and the round trip of a smooth
+    256x128 map loses less than 0.1% on average (measured 1e-4 mean, 0.5% max
+    in the pole rows, where linear interpolation between rows cannot follow
+    a function of theta exactly)."""
+    c = np.full((16, 32, 3), (0.7, 1.5, 3.0), np.float32)
+    assert np.array_equal(E.equirect_to_mitsuba3(c), c)
+    assert np.array_equal(E.mitsuba3_to_equirect(c), c)
+    mi_map = E.equirect_to_mitsuba3(smooth_equirect)
+    np.testing.assert_allclose(env_power(mi_map, "mitsuba3"), env_power(smooth_equirect, "equirect"), rtol=1e-6)
+    back = E.mitsuba3_to_equirect(mi_map)
+    np.testing.assert_allclose(env_power(back, "equirect"), env_power(smooth_equirect, "equirect"), rtol=1e-6)
+    rel = np.abs(back / smooth_equirect - 1)
+    assert rel.mean() < 1e-3 and rel.max() < 1e-2, (rel.mean(), rel.max())
+    assert np.allclose(env_power(np.ones((9, 18)), "mitsuba3"), 4 * math.pi)
+    with pytest.raises(ValueError):
+        E.equirect_to_mitsuba3(np.ones((2, 4, 3)))

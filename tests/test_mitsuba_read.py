@@ -439,7 +439,7 @@ def test_mirrored_mesh_keeps_mitsubas_emitting_side(tmp_path):
     assert [s.reverse_orientation for s in scene.shapes] == [True, False, False]
 
 
-@pytest.mark.parametrize("kind", ["obj", "rectangle"])
+@pytest.mark.parametrize("kind", ["obj", "obj-with-normals", "rectangle", "disk", "sphere"])
 @pytest.mark.parametrize("mirrored", [False, True])
 @pytest.mark.parametrize("flip", [False, True])
 def test_emitting_side_matches_a_mitsuba_render(tmp_path, kind, mirrored, flip):
@@ -450,6 +450,9 @@ def test_emitting_side_matches_a_mitsuba_render(tmp_path, kind, mirrored, flip):
     faces the camera."""
     mi = _mitsuba()
     write(tmp_path, "v -1 -1 0\nv 1 -1 0\nv 0 1 0\nf 1 2 3\n", "tri.obj")
+    if kind == "obj-with-normals":  # vertex normals decide the side, mirrored or not
+        write(tmp_path, "v -1 -1 0\nv 1 -1 0\nv 0 1 0\nvn 0 0 1\nf 1//1 2//1 3//1\n", "tri.obj")
+        kind = "obj"
     tw = '<transform name="to_world"><scale x="-1"/></transform>' if mirrored else ""
     tw += '<boolean name="flip_normals" value="true"/>' if flip else ""
     src = '<string name="filename" value="tri.obj"/>' if kind == "obj" else ""
@@ -460,10 +463,15 @@ def test_emitting_side_matches_a_mitsuba_render(tmp_path, kind, mirrored, flip):
         <emitter type="area"><rgb name="radiance" value="1"/></emitter></shape>''')
     path = write(tmp_path, xml)
     lit = float(np.asarray(mi.render(mi.load_file(str(path)), spp=1)).max()) > 0.5
-    shape = read(str(path), Diagnostics()).shapes[0]
+    scene = read(str(path), Diagnostics())
+    shape = scene.shapes[0]
     m = shape.transform[:3, :3]
     normal = np.linalg.inv(m).T @ np.array([0, 0, 1.0]) * (-1 if shape.reverse_orientation else 1)
     assert lit == (normal[2] > 0), (lit, normal)
+    # ... and written back as Mitsuba 3, it lights the same side.
+    import sceneport
+    again = sceneport.write(scene, tmp_path / "out", "mitsuba-3").main_file
+    assert (float(np.asarray(mi.render(mi.load_file(str(again)), spp=1)).max()) > 0.5) == lit
 
 
 def test_shapegroup_and_instance(tmp_path):
@@ -601,3 +609,111 @@ def test_substitution_follows_mitsuba_longest_name_and_escape(tmp_path):
 def test_06_three_sample_spectrum_is_rgb(tmp_path):
     scene, _ = read_text(tmp_path, v06('<bsdf type="diffuse" id="a"><spectrum name="reflectance" value="0.1 0.2 0.3"/></bsdf>'))
     assert scene.materials["a"].reflectance == RGB(0.1, 0.2, 0.3)
+
+
+def test_shape_without_bsdf_gets_the_versions_default(tmp_path):
+    """0.6 src/librender/shape.cpp Shape::configure: a medium transition gets
+    the null bsdf, an emitter a black diffuse, any other shape diffuse 0.5.
+    Mitsuba 3 gives every one of them diffuse 0.5 (asked of Mitsuba 3 itself)."""
+    body = '''<medium type="homogeneous" id="fog"/>
+      <shape type="rectangle" id="boundary"><ref name="interior" id="fog"/></shape>
+      <shape type="rectangle" id="lamp"><emitter type="area"><rgb name="radiance" value="1"/></emitter></shape>
+      <shape type="rectangle" id="plain"/>'''
+    old, _ = read_text(tmp_path, v06(body))
+    kinds = [old.materials[s.material] for s in old.shapes]
+    assert isinstance(kinds[0], M.Interface)
+    assert isinstance(kinds[1], M.Diffuse) and kinds[1].reflectance == 0.0
+    assert isinstance(kinds[2], M.Diffuse) and kinds[2].reflectance == 0.5
+    mi = _mitsuba()
+    path = write(tmp_path, v3(body), "three.xml")
+    loaded = {s.id(): s.bsdf() for s in mi.load_file(str(path)).shapes()}
+    new = read(str(path), Diagnostics())
+    for s in new.shapes:
+        m = new.materials[s.material]
+        assert isinstance(m, M.Diffuse) and m.reflectance == 0.5
+        assert type(loaded[s.name]).__name__ == "SmoothDiffuse" or "Diffuse" in str(loaded[s.name])
+
+
+def test_emitter_spectrum_keeps_its_brightness_through_the_writer(tmp_path):
+    """Mitsuba's emitter spectra are absolute; the model's are luminance 1
+    times scale (scene/lights.py). Read, written back and rendered by Mitsuba 3,
+    a spectral area light is as bright as the original."""
+    mi = _mitsuba()
+    import sceneport
+    xml = v3('''<integrator type="path"/><sensor type="perspective"><float name="fov" value="40"/>
+      <transform name="to_world"><lookat origin="0,0,4" target="0,0,0" up="0,1,0"/></transform>
+      <film type="hdrfilm"><integer name="width" value="8"/><integer name="height" value="8"/></film></sensor>
+      <shape type="rectangle"><transform name="to_world"><scale value="10"/></transform><emitter type="area">
+        <spectrum name="radiance" value="400:8, 500:6, 600:4, 700:2"/></emitter></shape>''')  # fills the view
+    path = write(tmp_path, xml)
+    scene = read(str(path), Diagnostics())
+    em = scene.shapes[0].emission
+    assert isinstance(em.radiance, SampledSpectrum) and em.scale == pytest.approx(5.0, rel=0.1)  # luminance ~5
+    again = sceneport.write(scene, tmp_path / "out", "mitsuba-3").main_file
+    a = np.asarray(mi.render(mi.load_file(str(path)), spp=4)).mean(axis=(0, 1))
+    b = np.asarray(mi.render(mi.load_file(str(again)), spp=4)).mean(axis=(0, 1))
+    assert b == pytest.approx(a, rel=1e-3)
+
+
+@pytest.mark.parametrize("to_uv,drops", [('<scale x="2" y="3"/><translate x="0.25" y="0.5"/>', False),
+                                         ('<matrix value="2 0 0.25 0 3 0.5 0 0 1"/>', True),
+                                         ('<matrix value="2 0 0 0.25 0 3 0 0.5 0 0 1 0 0 0 0 1"/>', False)])
+def test_to_uv_is_read_as_mitsuba_loads_it(tmp_path, to_uv, drops):
+    """The canonical uv mapping equals the to_uv Mitsuba 3 itself loads
+    (mi.traverse), with Mitsuba's v = 0 at the top: canonical v' = 1 - t_v(u, 1 - v).
+    A 3x3 <matrix> is the upper-left of a 4x4 for Mitsuba 3 (measured): its
+    third column does not translate uv, and the reader says it drops it."""
+    mi = _mitsuba()
+    from PIL import Image
+    Image.new("RGB", (2, 2)).save(tmp_path / "tex.png")
+    body = (f'<string name="filename" value="{tmp_path / "tex.png"}"/>'
+            f'<transform name="to_uv">{to_uv}</transform>')
+    scene, d = read_text(tmp_path, v3(f'<texture type="bitmap" id="b">{body}</texture>'))
+    m = scene.textures["b"].mapping
+    t = np.array(mi.traverse(mi.load_string(f'<texture version="3.0.0" type="bitmap">{body}</texture>'))["to_uv"].matrix)
+    for u, v in ((0.1, 0.2), (0.7, 0.9)):
+        tu, tv = t[0, 0] * u + t[0, 1] * (1 - v) + t[0, 2], t[1, 0] * u + t[1, 1] * (1 - v) + t[1, 2]
+        assert (m.su * u + m.du, m.sv * v + m.dv) == pytest.approx((tu, 1 - tv))
+    assert bool(d.by_code("dropped")) == drops
+
+
+def test_texture_kind_follows_its_use(tmp_path):
+    """A texture declared at the top level and used as a roughness (or a
+    blend weight) is a float texture; as a reflectance a spectrum one."""
+    from PIL import Image
+    Image.new("RGB", (2, 2)).save(tmp_path / "t.png")
+    scene, _ = read_text(tmp_path, v3('''
+      <texture type="bitmap" id="rough"><string name="filename" value="t.png"/></texture>
+      <texture type="bitmap" id="weight"><string name="filename" value="t.png"/></texture>
+      <texture type="bitmap" id="colour"><string name="filename" value="t.png"/></texture>
+      <texture type="bitmap" id="unused"><string name="filename" value="t.png"/></texture>
+      <bsdf type="roughconductor" id="m"><ref name="alpha" id="rough"/></bsdf>
+      <bsdf type="blendbsdf" id="b"><ref name="weight" id="weight"/>
+        <bsdf type="diffuse"><ref name="reflectance" id="colour"/></bsdf><ref id="m"/></bsdf>'''))
+    kinds = {n: t.kind for n, t in scene.textures.items()}
+    assert kinds == {"rough": "float", "weight": "float", "colour": "spectrum", "unused": "spectrum"}
+
+
+def test_rectangle_uv_is_canonical_and_survives_the_writer(tmp_path):
+    """Mitsuba 3's own uv (si.uv of a ray hit, v = 0 at the image top) on a
+    transformed rectangle equals the canonical rectangle uv of the model
+    (scene/shapes.py: ((x+1)/2, (1-y)/2), v up) read back as (u, 1 - v); the
+    same file written again by sceneport gives Mitsuba the same uv."""
+    mi = _mitsuba()
+    import sceneport
+    xml = v3('''<shape type="rectangle"><transform name="to_world"><scale x="2" y="0.5"/>
+      <rotate z="1" angle="30"/><rotate x="1" angle="-70"/><translate x="0.3" y="1" z="-2"/></transform></shape>''')
+    path = write(tmp_path, xml)
+    rect = read(str(path), Diagnostics()).shapes[0]
+    again = sceneport.write(read(str(path), Diagnostics()), tmp_path / "out", "mitsuba-3").main_file
+    for file in (path, again):
+        scene = mi.load_file(str(file))
+        for x, y in ((-0.8, -0.6), (0.5, 0.7), (0.9, -0.2)):
+            world = rect.transform @ np.array([x, y, 0.0, 1.0])
+            n = np.linalg.inv(rect.transform[:3, :3]).T @ [0, 0, 1.0]
+            n /= np.linalg.norm(n)
+            o = world[:3] + n
+            si = scene.ray_intersect(mi.Ray3f(mi.Point3f(*o), mi.Vector3f(*(-n))))
+            assert bool(si.is_valid())
+            u, v = si.uv
+            assert ((x + 1) / 2, (1 - y) / 2) == pytest.approx((u, 1 - v), abs=1e-4), (x, y)

@@ -13,6 +13,7 @@ import filecmp
 import os
 import re
 
+import numpy as np
 import pytest
 
 import sceneport
@@ -38,6 +39,10 @@ EXPLAINED = [
     (r"shapes\[\d+\]: SubdivisionSurface", r"written as its control mesh"),
     (r"shapes\[\d+\]\.(transform|radius|height|z_min|z_max)", r"folded into to_world|cylinder from p0 to p1"),
     (r"textures\['[^']+'\]: ScaleTexture", r"baked into"),
+    # A quad mesh written as Mitsuba's rectangle comes back from pbrt as the
+    # rectangle's own 4-vertex mesh: the surface is the same (render-tested in
+    # test_mitsuba_write.py), its object space and vertex arrays are not.
+    (r"shapes\[\d+\]\.(transform|mesh\.\w+)", r"written as Mitsuba's (rectangle|cube)"),
     (r"media\['[^']+'\]\.(sigma_a|sigma_s|scale)", r"written as rgb / max"),
     (r"lights\[\d+\]\.(scale|radiance)", r"radiance factor is written as its scale"),
     (r"textures\['[^']+'\]: only in first|materials\[.*\]\.\w+\.name", r"has no scale texture|has no mix texture"),
@@ -46,16 +51,9 @@ EXPLAINED = [
 ]
 
 # Known gaps, measured; not strict, so that a fix turns them green.
-GAPS = {
-    # Mitsuba 0.6 sources
-    "lajolla/cbox": "emission spectrum values differ (8.0 -> 0.65): the Mitsuba reader keeps an emitter's "
-                    "absolute spectrum with scale 1, while the model's convention (scene/lights.py, pbrt-v4) "
-                    "is a luminance-1 spectrum times scale; the writer applies the convention",
-    "lajolla/vol_cbox": "as lajolla/cbox: the reader's emitter spectrum is not normalised to luminance 1",
-    # Mitsuba 3 sources
-    "mitsuba-data/sensor_thinlens": "the Mitsuba reader rejects the scene: '$spp' has no <default> in the "
-                                    "file (Mitsuba 3 itself needs it on the command line too)",
-}
+GAPS: dict[str, str] = {}
+# Scenes Mitsuba 3 itself loads only with -D ('$spp' has no <default>).
+DEFINES = {"mitsuba-data/sensor_thinlens": {"spp": "4"}}
 
 
 def _params(*formats):
@@ -94,7 +92,7 @@ def unexplained(original, final, messages: list[str]) -> list[str]:
 def chain(row, tmp_path, *formats):
     """Read the corpus scene and write/read it through `formats` in turn:
     (original, final model, diagnostic messages of every write)."""
-    scene = sceneport.read(entry_path(row))
+    scene = sceneport.read(entry_path(row), defines=DEFINES.get(row["path"]))
     original, messages = scene, []
     for i, fmt in enumerate(formats):
         result = sceneport.write(scene, tmp_path / f"{i}-{fmt}", fmt)
@@ -127,10 +125,35 @@ def test_mitsuba06_writer_reads_back(row, tmp_path):
 @pytest.mark.parametrize("row", _params("pbrt-v4"))
 def test_pbrt_v4_to_mitsuba3_and_back_loses_only_what_it_reports(row, tmp_path):
     original, final, messages = chain(row, tmp_path, "mitsuba-3", "pbrt-v4")
-    bad = unexplained(original, final, messages)
-    if bad and all(".mesh.uvs" in d for d in bad):
-        # Measured on every pbrt-v4 corpus scene with uvs: the only loss.
-        pytest.xfail("uv v flipped after the chain: the pbrt writer copies the Mitsuba PLY meshes as they are "
-                     "(formats/pbrt/write.py mesh_params), and Mitsuba PLY uv has v = 0 at the image top "
-                     "(FORMAT-FACTS): to fix in the pbrt writer")
-    assert bad == []
+    assert unexplained(original, final, messages) == []
+
+
+PLY_UV = ("ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n"
+          "property float u\nproperty float v\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n"
+          "0 0 0 0.25 0.1\n1 0 0 0.75 0.2\n1 1 0 0.5 0.9\n3 0 1 2\n")
+
+
+@pytest.mark.parametrize("flip", [None, "true"])
+def test_mitsuba_ply_uvs_survive_pbrt_v4_and_back(tmp_path, flip):
+    """A Mitsuba PLY's uvs (v = 0 at the image top unless flip_tex_coords)
+    after Mitsuba 3 -> pbrt-v4 -> model -> Mitsuba 3 are what Mitsuba 3 loads
+    from the original: the pbrt writer must not copy such a file as it is."""
+    mi = pytest.importorskip("mitsuba")
+    mi.set_variant("scalar_rgb")
+    (tmp_path / "m.ply").write_text(PLY_UV)
+    opt = f'<boolean name="flip_tex_coords" value="{flip}"/>' if flip else ""
+    (tmp_path / "scene.xml").write_text(f'<scene version="3.0.0"><shape type="ply" id="m">'
+                                        f'<string name="filename" value="m.ply"/>{opt}</shape></scene>')
+    v4 = sceneport.write(sceneport.read(tmp_path / "scene.xml"), tmp_path / "v4", "pbrt-v4")
+    back = sceneport.write(sceneport.read(v4.main_file, "pbrt-v4"), tmp_path / "back", "mitsuba-3")
+
+    def loaded_uvs(path):
+        shape = mi.load_file(str(path)).shapes()[0]
+        params = mi.traverse(shape)
+        pos = np.asarray(params["vertex_positions"]).reshape(-1, 3).round(5)
+        return {tuple(p): tuple(t) for p, t in zip(pos, np.asarray(params["vertex_texcoords"]).reshape(-1, 2))}
+
+    a, b = loaded_uvs(tmp_path / "scene.xml"), loaded_uvs(back.main_file)
+    assert a.keys() == b.keys()
+    for p in a:
+        assert b[p] == pytest.approx(a[p], abs=1e-6)

@@ -453,3 +453,135 @@ def test_render_harness_resizes_like_a_file_written_at_that_size(tmp_path):
     assert big.image.shape == direct.image.shape == (8, 16, 3)
     assert np.abs(big.image - direct.image).max() < 1e-6
     assert big.seconds > 0
+
+
+@pytest.mark.parametrize("kind", ["rectangle", "disk", "cube", "sphere", "mesh"])
+@pytest.mark.parametrize("mirrored", [False, True])
+@pytest.mark.parametrize("reverse", [False, True])
+def test_mirrored_shape_keeps_its_emitting_side(tmp_path, kind, mirrored, reverse):
+    """An emitting shape seen from -z, written as Mitsuba 3 and rendered: the
+    camera sees light exactly when the canonical normal (pbrt's rule: object
+    normal through the inverse transpose, flipped by reverse_orientation)
+    faces it. For a closed shape (cube, sphere) the camera sees the outside,
+    lit unless reversed."""
+    s = base_scene(8, 8, 1)
+    # A mirror in x keeps the +z normal of a rectangle/disk/mesh (its inverse
+    # transpose is itself), so a facing-away shape must stay dark.
+    mirror = np.diag([-1.0, 1, 1, 1]) if mirrored else np.eye(4)
+    shape = {"rectangle": Rectangle, "disk": Disk, "cube": Cube, "sphere": Sphere,
+             "mesh": lambda: TriangleMesh(mesh=quad(uvs=False))}[kind]()
+    shape.transform = mirror @ np.diag([0.5, 0.5, 0.5, 1])
+    shape.emission = AreaEmission(radiance=1.0)
+    shape.reverse_orientation = reverse
+    s.shapes = [shape]
+    img = render(s, tmp_path, spp=1)
+    closed = kind in ("cube", "sphere")
+    faces_camera = (not reverse) if closed else reverse  # planar normal +z points away from the camera at -z
+    assert (img.max() > 0.5) == faces_camera, img.max()
+
+
+def test_exact_rectangle_mesh_becomes_a_rectangle_that_renders_alike(tmp_path):
+    """A pbrt-style 2-triangle quad (textured, tilted, scaled, mirrored) is
+    written as Mitsuba's rectangle and renders exactly as its PLY version;
+    a quad that is not a parallelogram stays a mesh."""
+    from sceneport.formats.mitsuba.write import exact_rectangle
+    img = np.zeros((4, 4, 3), np.float32)
+    img[:2, :2] = (1, 0, 0)  # red top-left: shows whether uv is upright
+    img[2:, 2:] = (0, 0, 1)
+    write_image(tmp_path / "tex.png", img)
+    p = np.array([[0.2, -0.9, 0.1], [1.0, -0.6, 0.4], [0.6, 0.9, 0.3], [-0.2, 0.6, 0.0]])  # parallelogram
+    quad_mesh = MeshData(p, np.array([[0, 1, 2], [0, 2, 3]]), None, np.array([[0, 0], [1, 0], [1, 1], [0, 1]], float))
+    assert exact_rectangle(quad_mesh) is not None
+    skew = MeshData(p + [[0, 0, 0], [0, 0, 0], [0.1, 0, 0], [0, 0, 0]], quad_mesh.indices, None, quad_mesh.uvs)
+    assert exact_rectangle(skew) is None
+    wrong_uv = MeshData(p, quad_mesh.indices, None, quad_mesh.uvs * 2)  # a repeated texture: no rectangle uv
+    assert exact_rectangle(wrong_uv) is None
+
+    def scene_with(mesh):
+        s = lit(base_scene(24, 24, 16))
+        s.base_dir = str(tmp_path)
+        s.textures = {"img": ImageTexture("img", filename="tex.png", filter="point")}
+        s.materials = {"m": Diffuse(name="m", reflectance=TextureRef("img"))}
+        s.shapes = [TriangleMesh(mesh=mesh, material="m", transform=np.diag([-1.0, 1, 1, 1]) @ translate(0, 0, 1))]
+        return s
+
+    rect = write(scene_with(quad_mesh), tmp_path, name="rect")
+    root = ET.parse(rect.main_file).getroot()
+    assert [sh.get("type") for sh in root.iter("shape")] == ["rectangle"]
+    # The same mesh from a file is kept as a mesh (its file is copied or re-encoded).
+    as_mesh = scene_with(MeshData(p, quad_mesh.indices, None, quad_mesh.uvs))
+    as_mesh.shapes[0].mesh.source_file = "quad.ply"
+    mesh_out = write(as_mesh, tmp_path, name="mesh")
+    assert [sh.get("type") for sh in ET.parse(mesh_out.main_file).getroot().iter("shape")] == ["ply"]
+    a = render_mitsuba(rect.main_file, None, 16, seed=1).image
+    b = render_mitsuba(mesh_out.main_file, None, 16, seed=1).image
+    assert a.mean() > 0.05
+    assert np.abs(a - b).mean() < 0.01 * a.mean()
+
+
+@pytest.mark.parametrize("rough", [False, True])
+def test_coated_conductor_is_a_06_coating_and_reads_back(tmp_path, rough):
+    """Mitsuba 0.6 has coating/roughcoating (0.6 src/bsdfs/coating.cpp): a
+    coated conductor written for 0.6 reads back as the same coated conductor
+    (no 0.6 renderer here); Mitsuba 3 has none, which the writer announces."""
+    s = lit(base_scene())
+    coat = Roughness(0.2, 0.2, "ggx") if rough else Roughness()
+    s.materials = {"cc": CoatedConductor(name="cc", conductor_eta=RGB(0.2, 0.9, 1.1), conductor_k=RGB(3.9, 2.4, 2.1),
+                                         conductor_roughness=Roughness(0.1, 0.1, "beckmann"), interface_eta=1.4,
+                                         interface_roughness=coat, thickness=0.5)}
+    s.shapes = [Sphere(radius=0.5, material="cc")]
+    out = write(s, tmp_path, "mitsuba-0.6", name="v06")
+    types = [b.get("type") for b in ET.parse(out.main_file).getroot().iter("bsdf")]
+    assert types == ["twosided", "roughcoating" if rough else "coating", "roughconductor"]
+    back = sceneport.read(out.main_file)
+    assert [str(d) for d in back.diagnostics if d.code == "unused-parameter"] == []
+    m = back.materials[next(n for n in back.materials if isinstance(back.materials[n], CoatedConductor))]
+    assert m.interface_eta == pytest.approx(1.4) and m.thickness == pytest.approx(0.5)
+    assert (m.interface_roughness.alpha_u, m.interface_roughness.distribution) == \
+        ((0.2, "ggx") if rough else (0.0, m.interface_roughness.distribution))
+    assert m.conductor_roughness.alpha_u == pytest.approx(0.1) and m.conductor_eta == RGB(0.2, 0.9, 1.1)
+    v3_messages = [d.message for d in write(s, tmp_path, name="v3").diagnostics]
+    assert any("Mitsuba 3 has no coating" in msg for msg in v3_messages)
+
+
+def _box_mesh(per_face: bool, inward: bool = False) -> MeshData:
+    """A 12-triangle box [0,2]x[0,1]x[0,3], outward wound (or inward)."""
+    corners = np.array([[x, y, z] for x in (0, 2) for y in (0, 1) for z in (0, 3)], dtype=np.float64)
+    quads = [(0, 1, 3, 2), (4, 6, 7, 5), (0, 4, 5, 1), (2, 3, 7, 6), (0, 2, 6, 4), (1, 5, 7, 3)]
+    tris = [t for a, b, c, d in quads for t in ((a, b, c), (a, c, d))]
+    if inward:
+        tris = [(a, c, b) for a, b, c in tris]
+    if not per_face:
+        return MeshData(corners, np.array(tris), None, None)
+    pos = corners[np.array(tris).ravel()]
+    return MeshData(pos, np.arange(len(pos)).reshape(-1, 3), None, None)
+
+
+@pytest.mark.parametrize("per_face", [False, True])
+def test_exact_box_mesh_becomes_a_cube_that_renders_alike(tmp_path, per_face):
+    """A 12-triangle box (shared or per-face vertices), rotated and scaled, is
+    written as Mitsuba's cube and renders as its PLY version; a box wound
+    inward is a reversed cube; an open box is no cube."""
+    from sceneport.formats.mitsuba.write import exact_box
+    box = _box_mesh(per_face)
+    local, reverse = exact_box(box)
+    assert not reverse and np.linalg.det(local[:3, :3]) != 0
+    assert exact_box(_box_mesh(per_face, inward=True))[1] is True
+    open_box = MeshData(box.positions, box.indices[:-1], None, None)
+    assert exact_box(open_box) is None
+    rot = np.eye(4)
+    rot[:3, :3] = [[0.8, -0.6, 0], [0.6, 0.8, 0], [0, 0, 1]]
+    images = {}
+    for name, mesh in (("cube", box), ("mesh", MeshData(box.positions, box.indices, None, None))):
+        s = lit(base_scene(24, 24, 16))
+        s.materials = {"m": Diffuse(name="m", reflectance=RGB(0.8, 0.3, 0.2))}
+        s.shapes = [TriangleMesh(mesh=mesh, material="m", transform=rot @ np.diag([0.5, 0.5, 0.5, 1]) @ translate(-1, -0.5, -1.5))]
+        if name == "mesh":
+            s.shapes[0].mesh.source_file = "box.ply"  # a file's mesh stays a mesh
+        out = write(s, tmp_path, name=name)
+        assert [sh.get("type") for sh in ET.parse(out.main_file).getroot().iter("shape")] == \
+            ["cube" if name == "cube" else "ply"]
+        images[name] = render_mitsuba(out.main_file, None, 16, seed=1).image
+    a, b = images["cube"], images["mesh"]
+    assert a.mean() > 0.05
+    assert np.abs(a - b).mean() < 0.01 * a.mean()

@@ -584,3 +584,54 @@ def test_corpus_against_plyfile():
             polys = [tuple(int(i) for i in p) for p in fe[key]]
             exp = np.array(fan(polys), np.int64).reshape(-1, 3)
             np.testing.assert_array_equal(m["indices"], exp, err_msg=f)
+
+
+# ------------------------------------------------- target conventions, round trips
+
+
+def test_write_flip_v_and_uv_names_read_by_plyfile(tmp_path):
+    """flip_v writes 1 - v (Mitsuba and LuxCore read v down), leaves the
+    caller's array alone, and an independent reader sees the same file."""
+    plyfile = pytest.importorskip("plyfile", reason="plyfile is not installed")
+    uv = np.array(UV, np.float32)
+    before = uv.copy()
+    f = str(tmp_path / "flip.ply")
+    write_ply(f, np.array(POS, np.float32), [(0, 1, 2), (2, 3, 4)], uvs=uv, uv_names=("s", "t"), flip_v=True)
+    np.testing.assert_array_equal(uv, before)
+    v = plyfile.PlyData.read(f)["vertex"]
+    np.testing.assert_array_equal(v["s"], uv[:, 0])
+    np.testing.assert_allclose(v["t"], 1 - uv[:, 1].astype(np.float64), rtol=0, atol=2**-25)
+    np.testing.assert_allclose(read_ply(f)["uvs"][:, 1], 1 - uv[:, 1], atol=2**-25)
+
+
+def test_flip_of_a_flipped_float32_v_is_exact(tmp_path):
+    """A float32 v flipped on read in float64 (read_serialized does) is written
+    back bit for bit: Mitsuba -> PLY for Mitsuba keeps the stored uvs."""
+    rng = np.random.default_rng(5)
+    stored = rng.random((1000, 2)).astype(np.float32)
+    canonical = np.stack([stored[:, 0], 1 - stored[:, 1].astype(np.float64)], 1)
+    f = str(tmp_path / "exact.ply")
+    write_ply(f, rng.random((1000, 3)), [(0, 1, 2)], uvs=canonical, flip_v=True)
+    np.testing.assert_array_equal(read_ply(f)["uvs"], stored)
+
+
+def test_corpus_round_trip_counts_and_checksums(tmp_path):
+    """read_ply -> write_ply -> read_ply keeps every count and value exactly."""
+    import hashlib
+    files = _corpus_files()
+    if not files:
+        pytest.skip(f"no PLY files: the corpus folder {CORPUS} is absent or has none")
+    for i, f in enumerate(files):
+        m = read_ply(f)
+        g = str(tmp_path / f"{i}.ply")
+        write_ply(g, m["positions"], m["indices"], normals=m["normals"], uvs=m["uvs"], face_ids=m["face_ids"],
+                  double=m["positions"].dtype == np.float64)
+        r = read_ply(g)
+        for k in ("positions", "indices", "normals", "uvs", "face_ids"):
+            if m[k] is None:
+                assert r[k] is None, (f, k)
+                continue
+            assert r[k].shape == m[k].shape, (f, k)
+            a, b = (hashlib.sha256(np.ascontiguousarray(x.astype(m[k].dtype)).tobytes()).hexdigest()
+                    for x in (r[k], m[k]))
+            assert a == b, (f, k)

@@ -124,7 +124,7 @@ def test_pbrt_v4_to_mitsuba3_matches_the_reference(row, tmp_path):
 
 def _rs_pbrt(scene, workdir: Path) -> np.ndarray:
     scene = express_reverse_orientation_for_rs_pbrt(scene)
-    out = sceneport.write(scene, workdir, "pbrt-v3", force=True)
+    out = sceneport.write(scene, workdir, "pbrt-v3", force=True, renderer="rs_pbrt")
     return render_rs_pbrt(Path(out.main_file), workdir)
 
 
@@ -176,12 +176,7 @@ for _r in corpus_entries("pbrt-v3", "pbrt-v4", "mitsuba-0.6", "mitsuba-3"):
     if _r["same_scene"] in ("bitterli/cornell-box", "bitterli/veach-mis", "bitterli/volumetric-caustic"):
         SAME.setdefault(_r["same_scene"], []).append(_r)
 
-CROSS_GAPS = {
-    "bitterli/volumetric-caustic": "the Mitsuba 0.6 file renders black after reading: the reader gives the fog "
-                                   "box's front face (a medium transition without a bsdf) a diffuse bsdf, "
-                                   "where Mitsuba 0.6 uses null (0.6 src/librender/shape.cpp); pbrt-v3 and "
-                                   "pbrt-v4 agree (see the printed numbers)",
-}
+CROSS_GAPS: dict[str, str] = {}
 
 
 def _mitsuba_reader_ready() -> bool:
@@ -242,13 +237,29 @@ def _mitsuba_source(row, tmp_path: Path) -> Path:
     return to_mitsuba(sceneport.read(entry_path(row)), tmp_path / "from-06")
 
 
+# Scenes Mitsuba 3 itself loads only with -D (no <default> for '$spp'):
+# read and rendered with the value the docs render with.
+DEFINES = {"mitsuba-data/sensor_thinlens": {"spp": "4"}}
+
+
+def _render_original(path: Path, defines: dict | None, width: int, spp: int, seed: int) -> np.ndarray:
+    """render_mitsuba, or for a file that needs -D values, Mitsuba 3 given
+    them (mi.load_file's keyword arguments are its -D), resized alike."""
+    if not defines:
+        return render_mitsuba(path, width, spp, seed=seed).image
+    mi.set_variant("scalar_rgb")
+    scene = mi.load_file(str(path), **defines)
+    sensor = scene.sensors()[0]
+    w0, h0 = (int(x) for x in sensor.film().size())
+    params = mi.traverse(sensor)
+    size = mi.ScalarVector2u(width, max(1, round(width * h0 / w0)))
+    params["film.size"], params["film.crop_size"] = size, size
+    params["film.crop_offset"] = mi.ScalarPoint2u(0, 0)
+    params.update()
+    return np.array(mi.render(scene, sensor=sensor, spp=spp, seed=seed), dtype=np.float32)[..., :3]
+
+
 MITSUBA_GAPS = {
-    "mitsuba-data/sensor_thinlens": "the Mitsuba reader rejects '$spp' without a <default> (Mitsuba 3 "
-                                    "needs it on the command line too)",
-    "bitterli/volumetric-caustic.mitsuba06": "renders black: the Mitsuba reader gives the fog box's front "
-                                             "face (a medium transition without a bsdf) Mitsuba 3's default "
-                                             "diffuse; Mitsuba 0.6 makes it null (0.6 src/librender/shape.cpp "
-                                             "configure), so the box is opaque",
     "bitterli/veach-mis.mitsuba06": "3.2x noise, mean 1.12-1.18x after the pbrt-v4 round trip: the plates' "
                                     "Beckmann roughness becomes GGX with the same alpha in pbrt-v4 (announced "
                                     "by the pbrt writer: pbrt has only GGX)",
@@ -259,15 +270,16 @@ MITSUBA_GAPS = {
 
 @pytest.mark.parametrize("row", _xfail(corpus_params("mitsuba-3", "mitsuba-0.6"), MITSUBA_GAPS))
 def test_mitsuba_scene_through_pbrt_v4_renders_like_the_original(row, tmp_path):
+    defines = DEFINES.get(row["path"])
     original = _mitsuba_source(row, tmp_path)
-    scene = sceneport.read(entry_path(row))
+    scene = sceneport.read(entry_path(row), defines=defines)
     v4 = sceneport.write(scene, tmp_path / "v4", "pbrt-v4")
     back = to_mitsuba(sceneport.read(v4.main_file, "pbrt-v4"), tmp_path / "back")
     # 32 px, 64 spp: the image mean must be steady enough to compare (at 16
     # spp the small lights of the veach scenes move it by tens of percent).
     spp = 64
-    img_orig = render_mitsuba(original, 32, spp, seed=1).image
-    img_orig2 = render_mitsuba(original, 32, spp, seed=3).image
+    img_orig = _render_original(original, defines, 32, spp, seed=1)
+    img_orig2 = _render_original(original, defines, 32, spp, seed=3)
     img_back = render_mitsuba(back, 32, spp, seed=2).image
     floor = mean_abs_diff(img_orig, img_orig2)
     mean_noise = float(np.abs(ratio(img_orig2, img_orig) - 1).max())
@@ -283,8 +295,7 @@ def test_mitsuba_scene_through_pbrt_v4_renders_like_the_original(row, tmp_path):
     assert shift <= 3 * mean_noise + 0.02
 
 
-@pytest.mark.parametrize("row", _xfail(corpus_params("mitsuba-0.6"), {
-    k: MITSUBA_GAPS[k] for k in ("bitterli/volumetric-caustic.mitsuba06",)}))
+@pytest.mark.parametrize("row", corpus_params("mitsuba-0.6"))
 def test_mitsuba06_scene_converted_to_mitsuba3_renders(row, tmp_path):
     path = to_mitsuba(sceneport.read(entry_path(row)), tmp_path / "m3")
     r = render_mitsuba(path, 32, 8, seed=1)

@@ -42,7 +42,7 @@ def render_v3(scene, workdir: Path, **kw) -> np.ndarray:
     # rs_pbrt ignores ReverseOrientation on disks, spheres and cylinders
     # (killeroo-gold's downward disk light then shines up: 20x too dark).
     scene = express_reverse_orientation_for_rs_pbrt(scene)
-    out = sceneport.write(small(scene, **kw), workdir, "pbrt-v3", force=True)
+    out = sceneport.write(small(scene, **kw), workdir, "pbrt-v3", force=True, renderer="rs_pbrt")
     return render_rs_pbrt(Path(out.main_file), workdir)
 
 
@@ -59,7 +59,7 @@ def test_v3_to_v4_and_back_renders_like_the_original(row, tmp_path):
     require_rs_pbrt()
     original = sceneport.read(entry_path(row))
     v4 = sceneport.write(original, tmp_path / "v4", "pbrt-v4")
-    back = sceneport.read(sceneport.write(sceneport.read(v4.main_file), tmp_path / "v3", "pbrt-v3").main_file)
+    back = sceneport.read(sceneport.write(sceneport.read(v4.main_file), tmp_path / "v3", "pbrt-v3", renderer="rs_pbrt").main_file)
     reported = [d.message for d in v4.diagnostics if d.code in ("approximated", "dropped")]
 
     img_orig = render_v3(original, tmp_path / "r-orig")

@@ -67,7 +67,8 @@ def test_verify_tells_a_mirrored_camera_from_a_right_conversion(tmp_path, mirror
 def test_verify_reports_a_missing_renderer_without_failing(tmp_path, monkeypatch):
     monkeypatch.setenv("PATH", str(tmp_path / "empty"))  # no pbrt (v4) to be found
     monkeypatch.setattr("sceneport.verify.rs_pbrt.rs_pbrt_path", lambda: None)
-    v = verify_run.verify(str(CORNELL), ["pbrt-v4"], str(tmp_path / "v"), width=16, spp=1)
+    import sceneport
+    v = sceneport.verify(str(CORNELL), ["pbrt-v4"], str(tmp_path / "v"), width=16, spp=1)  # the public API
     assert v.reference.status == "no-renderer" and "rs_pbrt" in v.reference.message
     (t,) = v.targets
     assert t.status == "no-renderer" and "pbrt-v4" in t.message

@@ -14,7 +14,7 @@ __all__ = ["read", "write", "convert", "dry_run", "verify", "Scene", "SceneError
 # sceneport` and the command line's start do not pay for numpy and the scene
 # model before a command needs them.
 _LAZY = {
-    "read": "api", "write": "api", "convert": "api", "dry_run": "api", "verify": "api", "StrictError": "api",
+    "read": "api", "write": "api", "convert": "api", "dry_run": "api", "StrictError": "api",
     "WriteResult": "api", "ConversionResult": "api",
     "Diagnostic": "diagnostics", "Diagnostics": "diagnostics", "SceneError": "diagnostics",
     "SourceLoc": "diagnostics",
@@ -22,7 +22,8 @@ _LAZY = {
 }
 
 if TYPE_CHECKING:
-    from .api import ConversionResult, StrictError, WriteResult, convert, dry_run, read, verify, write
+    from .api import ConversionResult, StrictError, WriteResult, convert, dry_run, read, write
+    from .verify import run as _verify_run  # noqa: F401  (sceneport.verify is callable)
     from .diagnostics import Diagnostic, Diagnostics, SceneError, SourceLoc
     from .scene import Scene
 

@@ -82,16 +82,26 @@ def _main_name(scene: Scene, format: str, name: str | None) -> str:
     return stem + ext
 
 
+# Renderers that read a format their own way, for `write(renderer=...)`.
+RENDERER_FLAVOURS = {"pbrt-v3": ("rs_pbrt",)}
+
+
 def write(scene: Scene, outdir: str, format: str, *, force: bool = False, name: str | None = None,
-          _strict: bool = False, _protected: list[str] | None = None) -> WriteResult:
+          renderer: str | None = None, _strict: bool = False,
+          _protected: list[str] | None = None) -> WriteResult:
     """Write `scene` in `format` into the folder `outdir` (created if needed).
     Nothing is written outside it, nothing existing is overwritten unless
-    `force`, and on any error nothing is left behind."""
+    `force`, and on any error nothing is left behind. `renderer` names the
+    renderer the output is for when it reads the format its own way
+    ("rs_pbrt": pbrt-v3 with .hdr environment maps)."""
     fmt = get_format(format)
     if fmt.write is None:
         raise SceneError(f"format '{format}' cannot be written (writable: {', '.join(writable())})")
     protected = list(scene.source_files) + list(_protected or [])
-    out = Output(os.fspath(outdir), force=force, protected=protected)
+    if renderer is not None and renderer not in RENDERER_FLAVOURS.get(format, ()):
+        raise SceneError(f"no '{renderer}' flavour of {format} (known: "
+                         f"{', '.join(f'{f} for {r}' for f, rs in RENDERER_FLAVOURS.items() for r in rs)})")
+    out = Output(os.fspath(outdir), force=force, protected=protected, renderer=renderer)
     diags = Diagnostics()
     main = _main_name(scene, format, name)
     try:
@@ -109,11 +119,11 @@ def write(scene: Scene, outdir: str, format: str, *, force: bool = False, name: 
 
 
 def convert(input_path: str, outdir: str, to: str, *, from_format: str | None = None, force: bool = False,
-            strict: bool = False, name: str | None = None,
-            defines: dict[str, str] | None = None) -> ConversionResult:
+            strict: bool = False, name: str | None = None, defines: dict[str, str] | None = None,
+            renderer: str | None = None) -> ConversionResult:
     """Read `input_path` and write it as `to` into `outdir`."""
     scene = read(input_path, from_format, defines=defines)
-    result = write(scene, outdir, to, force=force, name=name, _strict=strict)
+    result = write(scene, outdir, to, force=force, name=name, renderer=renderer, _strict=strict)
     diags = Diagnostics()
     diags.extend(scene.diagnostics)
     diags.extend(result.diagnostics)
@@ -133,10 +143,3 @@ def dry_run(scene: Scene, format: str) -> Diagnostics:
             out.abort()
     return diags
 
-
-def verify(source: str, targets: list[str], outdir: str, **options):
-    """Convert `source` to each target, render the source and every
-    conversion with their renderers, and compare (see `sceneport.verify.run`).
-    Returns a `Verification` with the numbers and the image arrays."""
-    from .verify.run import verify as run
-    return run(source, targets, outdir, **options)

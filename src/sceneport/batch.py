@@ -106,12 +106,13 @@ def _output_folder(input_path: str, roots: list[str], outdir: str, target: str) 
     return os.path.join(outdir, stem, target)
 
 
-def convert_one(input_path: str, target: str, out: str, force: bool) -> Row:
+def convert_one(input_path: str, target: str, out: str, force: bool, renderer: str | None = None) -> Row:
     from . import api
     from .diagnostics import SceneError
     start = time.perf_counter()
     try:
-        result = api.convert(input_path, out, target, force=force)
+        result = api.convert(input_path, out, target, force=force,
+                             renderer=renderer if renderer in api.RENDERER_FLAVOURS.get(target, ()) else None)
     except SceneError as e:
         return Row(input_path, target, "error", time.perf_counter() - start, error=str(e))
     except Exception as e:  # noqa: BLE001 - one bad scene must not stop a batch
@@ -122,7 +123,7 @@ def convert_one(input_path: str, target: str, out: str, force: bool) -> Row:
 
 
 def convert_many(paths: list[str], targets: list[str], outdir: str, *, jobs: int | None = None,
-                 force: bool = False, progress: bool = True) -> list[Row]:
+                 force: bool = False, progress: bool = True, renderer: str | None = None) -> list[Row]:
     """Convert every scene found in `paths` to every target, in `jobs`
     processes; write `outdir/summary.json` and `outdir/summary.csv`."""
     scenes = find_scenes(paths)
@@ -132,11 +133,11 @@ def convert_many(paths: list[str], targets: list[str], outdir: str, *, jobs: int
     jobs = jobs or os.cpu_count() or 1
     if jobs == 1 or len(tasks) <= 1:
         for s, t, o in tasks:
-            rows.append(convert_one(s, t, o, force))
+            rows.append(convert_one(s, t, o, force, renderer))
             bar(rows[-1])
     else:
         with ProcessPoolExecutor(max_workers=jobs) as pool:
-            futures = [pool.submit(convert_one, s, t, o, force) for s, t, o in tasks]
+            futures = [pool.submit(convert_one, s, t, o, force, renderer) for s, t, o in tasks]
             for fut in as_completed(futures):
                 rows.append(fut.result())
                 bar(rows[-1])

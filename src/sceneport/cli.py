@@ -75,7 +75,8 @@ def cmd_convert(args) -> int:
     report = {"input": args.input, "to": args.to, "outdir": args.output}
     try:
         result = api.convert(args.input, args.output, args.to, from_format=args.from_format,
-                             force=args.force, strict=args.strict, defines=_defines(args.define))
+                             force=args.force, strict=args.strict, defines=_defines(args.define),
+                             renderer=args.renderer)
     except api.StrictError as e:
         _print_diags(e.diagnostics, args.quiet)
         print(f"error: {e.message}", file=sys.stderr)
@@ -110,6 +111,7 @@ def cmd_convert_many(args, targets: list[str]) -> int:
               "summary.json and summary.csv in the output folder", file=sys.stderr)
         return EXIT_USAGE
     rows = convert_many(args.input, targets, args.output, jobs=args.jobs, force=args.force,
+                        renderer=args.renderer,
                         progress=not args.quiet and sys.stderr.isatty())
     for r in rows:
         if r.status != "ok":
@@ -228,6 +230,9 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("-D", dest="define", action="append", metavar="NAME=VALUE",
                    help="a value for a Mitsuba scene parameter $NAME (repeatable)")
     c.add_argument("-j", "--jobs", type=int, default=None, help="processes for a batch (default: every core)")
+    c.add_argument("--for", dest="renderer", metavar="RENDERER",
+                   help="write for a renderer that reads the format its own way: rs_pbrt (pbrt-v3 "
+                        "with .hdr environment maps, the only kind it reads)")
     c.set_defaults(func=cmd_convert)
     v = sub.add_parser("verify", help="render a scene and its conversions, and measure the differences")
     v.add_argument("input", nargs="+", help="the scene file; several files or folders give one page for all")

@@ -17,8 +17,13 @@ from .diagnostics import SceneError
 
 
 class Output:
-    def __init__(self, outdir: str, *, force: bool = False, protected: list[str] | None = None):
+    def __init__(self, outdir: str, *, force: bool = False, protected: list[str] | None = None,
+                 renderer: str | None = None):
         self.outdir = os.path.abspath(outdir)
+        # The renderer the output is for, when it reads the format its own way
+        # (e.g. "rs_pbrt": pbrt-v3 with .hdr environment maps); None: the
+        # format's reference renderer.
+        self.renderer = renderer
         self.force = force
         self.protected = {os.path.realpath(p) for p in (protected or [])}
         self.files: dict[str, str] = {}  # relative name -> staged path

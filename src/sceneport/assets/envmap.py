@@ -37,7 +37,12 @@ map at ``(SphericalPhi(dir)/2pi, SphericalTheta(dir)/pi)`` with
 ``dir = EqualAreaSquareToSphere((u + 0.5)/N, (v + 0.5)/N)``.  The resampling
 here follows the same correspondence, so a pbrt-v3 ``infinite`` light with an
 equirect map and a pbrt-v4 ``infinite`` light with the converted map and the
-*same* light transform light the scene from the same directions.
+*same* light transform light the scene from the same directions.  The other
+formats' light spaces are exact rotations or reflections of this one
+(`FRAMES`, `light_to_world_for`, `light_to_world_from`), except that Mitsuba
+3 also places an equirect map's rows differently, which takes a resampling of
+the rows (`equirect_to_mitsuba3`, `mitsuba3_to_equirect`; measured by
+rendering in tests/test_render_envmap.py).
 
 Power.  ``env_power`` integrates radiance over the sphere, solid-angle
 weighted: an equirect row j covers the band ``theta in [j pi/h, (j+1) pi/h]``
@@ -99,6 +104,14 @@ __all__ = [
     "default_equal_area_size",
     "default_equirect_width",
     "MAPPINGS",
+    "FRAMES",
+    "MITSUBA_FRAME",
+    "light_to_world_for",
+    "light_to_world_from",
+    "mitsuba_uv_to_direction",
+    "direction_to_mitsuba_uv",
+    "equirect_to_mitsuba3",
+    "mitsuba3_to_equirect",
 ]
 
 MAPPINGS = ("equirect", "equal-area")
@@ -247,6 +260,128 @@ def _equirect_to_square(eu: np.ndarray, z: np.ndarray):
 
 
 # ---------------------------------------------------------------------------
+# Orientations of the formats' light spaces
+# ---------------------------------------------------------------------------
+
+# Each format looks an equirect map up in its own light space.  FRAMES[f] is
+# the exact matrix F with ``canonical direction = F @ (format's direction)``,
+# so a canonical light-to-world T is the format's ``T @ F`` and a format's
+# light-to-world M is the canonical ``M @ F.T`` (F is orthogonal).  No image
+# is resampled: every difference is a rotation or a reflection.
+#
+# - pbrt-v3 (src/lights/infinite.cpp), pbrt-v4 (src/pbrt/lights.cpp, on its
+#   equal-area map), LuxCore (slg/lights/infinitelight.cpp, GetRadiance:
+#   ToLatLongMapping of ``Inverse(lightToWorld) * -dir``) and LuxRender v1:
+#   the canonical frame itself (FORMAT-FACTS "Environment maps"; pbrt-v3,
+#   LuxCore and Mitsuba 3 verified by rendering in tests/test_render_envmap.py,
+#   LuxRender v1 not).
+# - Mitsuba 3 and 0.6 (mitsuba3 src/emitters/envmap.cpp, mitsuba
+#   src/emitters/envmap.cpp): ``u = atan2(m.x, -m.z) / 2pi``,
+#   ``v = acos(m.y) / pi``, +y up.  The canonical direction with the same
+#   (u, v) is ``(-m.z, m.x, m.y)``: a reflection, determinant -1 (Mitsuba
+#   accepts a mirroring to_world for an envmap).
+MITSUBA_FRAME = np.array([[0.0, 0.0, -1.0, 0.0],
+                          [1.0, 0.0, 0.0, 0.0],
+                          [0.0, 1.0, 0.0, 0.0],
+                          [0.0, 0.0, 0.0, 1.0]])
+FRAMES = {
+    "pbrt-v3": np.eye(4), "pbrt-v4": np.eye(4), "luxcore": np.eye(4), "luxrender": np.eye(4),
+    "mitsuba-3": MITSUBA_FRAME, "mitsuba-0.6": MITSUBA_FRAME,
+}
+
+
+def light_to_world_for(fmt: str, canonical) -> np.ndarray:
+    """The light-to-world matrix `fmt` needs for the canonical one."""
+    return np.asarray(canonical, np.float64) @ FRAMES[fmt]
+
+
+def light_to_world_from(fmt: str, matrix) -> np.ndarray:
+    """The canonical light-to-world matrix of `fmt`'s `matrix`."""
+    return np.asarray(matrix, np.float64) @ FRAMES[fmt].T
+
+
+def mitsuba_uv_to_direction(u, v) -> np.ndarray:
+    """Mitsuba light-space direction of equirect ``(u, v)`` (u right, v down):
+    ``phi = 2pi u``, ``theta = pi v``, ``m = (sin theta sin phi, cos theta,
+    -sin theta cos phi)``, the inverse of `direction_to_mitsuba_uv`."""
+    d = equirect_uv_to_direction(u, v)  # canonical p; m = F^T p
+    return d @ MITSUBA_FRAME[:3, :3]
+
+
+def direction_to_mitsuba_uv(m) -> tuple[np.ndarray, np.ndarray]:
+    """Mitsuba's ``(u, v)`` of light-space directions ``m[..., 3]``."""
+    return direction_to_equirect_uv(np.asarray(m, np.float64) @ MITSUBA_FRAME[:3, :3].T)
+
+
+# Mitsuba 3 also places the rows differently (mitsuba3 src/emitters/envmap.cpp,
+# ``eval_spectrum``: ``uv.y * (res.y - 1)``, and the sampling weights
+# ``sin(y * pi / (res.y - 1))``): its row j is read at theta = pi j/(h-1), the
+# first and last rows *on* the poles, where pbrt reads row j at
+# theta = pi (j + 0.5)/h.  The columns agree (``uv.x - 0.5/w``, then times w:
+# pixel centres at (i + 0.5)/w, as pbrt).  The same image is therefore
+# stretched toward the poles in Mitsuba 3 (measured with Mitsuba 3.9: at
+# theta = 30 degrees a 16-row map is read at row 2.50, pbrt reads row 2.17),
+# and a patch 23 degrees from the pole of a 64-row map renders 4.5% darker.
+# That is no rotation: the rows are resampled (`equirect_to_mitsuba3`,
+# `mitsuba3_to_equirect`).  Mitsuba 0.6 is not checked here.
+
+
+def _resample_rows(src: np.ndarray, rows: np.ndarray) -> np.ndarray:
+    """Linear interpolation of ``src`` at fractional row coordinates `rows`
+    (clamped to the first and last rows); the columns are untouched."""
+    h = src.shape[0]
+    y = np.clip(rows, 0.0, h - 1.0)
+    y0 = np.minimum(np.floor(y).astype(np.int64), h - 1)
+    y1 = np.minimum(y0 + 1, h - 1)
+    f = (y - y0)[:, None, None]
+    out = src[y0].astype(np.float64) * (1.0 - f) + src[y1].astype(np.float64) * f
+    return out.astype(src.dtype)
+
+
+def _mitsuba3_row_weights(h: int) -> np.ndarray:
+    """Solid angle per unit column of each row of a Mitsuba 3 map: radiance
+    varies linearly in theta between rows at theta_j = j d, d = pi/(h-1), so
+    row j weighs the integral of its hat function times sin theta."""
+    d = math.pi / (h - 1)
+    a = np.arange(h - 1) * d  # intervals [a, a + d]: row j falls, row j + 1 rises
+    b = a + d
+    w = np.zeros(h)
+    w[:-1] += np.cos(a) + (np.sin(a) - np.sin(b)) / d
+    w[1:] += -np.cos(b) + (np.sin(b) - np.sin(a)) / d
+    return w
+
+
+def equirect_to_mitsuba3(img, *, renormalize: bool = True) -> np.ndarray:
+    """The image to give Mitsuba 3's ``envmap`` so that it shows the radiance
+    of the canonical (pbrt) equirect map `img`, same size (its orientation is
+    `MITSUBA_FRAME`, in the to_world): row j holds the canonical radiance at
+    theta = pi j/(h-1), a linear lookup between rows.  A constant map stays
+    the same constant; with `renormalize` each channel's power as Mitsuba 3
+    reads it (``env_power(.., "mitsuba3")``) equals the source's."""
+    src = _as_hwc(img)
+    h = src.shape[0]
+    if h < 3:
+        raise ValueError(f"Mitsuba 3 needs an environment map of at least 3 rows, got {h}")
+    out = _resample_rows(src, np.arange(h) / (h - 1) * h - 0.5)
+    if renormalize:
+        _renormalize(out, env_power(src, "equirect"), "mitsuba3")
+    return out
+
+
+def mitsuba3_to_equirect(img, *, renormalize: bool = True) -> np.ndarray:
+    """The inverse of `equirect_to_mitsuba3`: a map as Mitsuba 3 reads it to
+    the canonical one (row j at theta = pi (j + 0.5)/h)."""
+    src = _as_hwc(img)
+    h = src.shape[0]
+    if h < 3:
+        raise ValueError(f"Mitsuba 3 needs an environment map of at least 3 rows, got {h}")
+    out = _resample_rows(src, (np.arange(h) + 0.5) / h * (h - 1))
+    if renormalize:
+        _renormalize(out, env_power(src, "mitsuba3"), "equirect")
+    return out
+
+
+# ---------------------------------------------------------------------------
 # Power
 # ---------------------------------------------------------------------------
 
@@ -271,12 +406,16 @@ def _equirect_row_solid_angles(h: int, w: int) -> np.ndarray:
 def env_power(img, mapping: str) -> np.ndarray:
     """Per-channel integral of the map's radiance over the sphere (solid-angle
     weighted): ``sum_pixels L * solid_angle(pixel)``, float64, shape (c,).
-    `mapping` is ``"equirect"`` or ``"equal-area"``."""
+    `mapping` is ``"equirect"`` or ``"equal-area"``, or ``"mitsuba3"`` for a
+    map as Mitsuba 3 reads it (see `equirect_to_mitsuba3`)."""
     a = _as_hwc(img)
     h, w, _ = a.shape
     if mapping == "equirect":
         rows = a.sum(axis=1, dtype=np.float64)  # (h, c)
         return (_equirect_row_solid_angles(h, w)[:, None] * rows).sum(axis=0)
+    if mapping == "mitsuba3":  # a Mitsuba 3 equirect map, as Mitsuba 3 reads it
+        rows = a.sum(axis=1, dtype=np.float64)
+        return ((_TWO_PI / w) * _mitsuba3_row_weights(h)[:, None] * rows).sum(axis=0)
     if mapping == "equal-area":
         if h != w:
             raise ValueError(f"an equal-area map must be square, got {w}x{h}")

@@ -921,7 +921,7 @@ def _read(data: bytes, info: dict | None) -> dict:
 
 
 def write_ply(path: str, positions, indices, normals=None, uvs=None, face_ids=None,
-              uv_names=("u", "v"), comment=None, double: bool = False) -> None:
+              uv_names=("u", "v"), comment=None, double: bool = False, flip_v: bool = False) -> None:
     """Write a triangle mesh as binary little-endian PLY (gzip if `path` ends
     in ``.gz``).
 
@@ -931,6 +931,14 @@ def write_ply(path: str, positions, indices, normals=None, uvs=None, face_ids=No
     ``int face_indices``. `uv_names` names the uv properties, `comment` (may
     have several lines) goes in ``comment`` lines. The bytes depend only on
     the arguments.
+
+    The target's v convention: canonical uvs have v up (bottom-left origin),
+    as pbrt reads PLY. Mitsuba reads PLY uvs with v = 0 at the top row of the
+    image (FORMAT-FACTS "Image textures", verified by rendering; and
+    tests/test_render_meshes.py), and LuxCore's v = 0 is the top row too
+    (verified there for its inline meshes), so their writers pass
+    ``flip_v=True`` (v written as 1 - v). LuxCore reads only properties
+    named ``s``/``t``: pass ``uv_names=("s", "t")``.
     """
     path = os.fspath(path)
     loc = SourceLoc(path)
@@ -959,6 +967,10 @@ def write_ply(path: str, positions, indices, normals=None, uvs=None, face_ids=No
                              f"({n} vertices)", loc)
     N = arr(normals, 3, "normals") if normals is not None else None
     UV = arr(uvs, 2, "uvs") if uvs is not None else None
+    if UV is not None and flip_v:
+        # in float64, where 1 - v is exact for float32 v: a float32 v that
+        # read_serialized flipped (to float64) is written back bit for bit
+        UV = np.stack([UV[:, 0], 1 - UV[:, 1].astype(np.float64)], 1)  # a new array
     for a, what in ((N, "normals"), (UV, "uvs")):
         if a is not None and len(a) != n:
             raise SceneError(f"cannot write PLY: {len(a)} {what} for {n} vertices", loc)

@@ -102,6 +102,10 @@ class EnvironmentLight(Light):
     encoding: str = "linear"
     portal: Any = None
     illuminance: float | None = None
+    # An in-memory image (float32 (h, w, 3), linear, row 0 the top row, in
+    # `mapping`) used when `filename` is None: a baked sky (passes/sky.py).
+    # The writer saves it into the output folder in a format its target reads.
+    image: Any = None
 
 
 @dataclass
@@ -116,6 +120,7 @@ class SunLight(Light):
     size: float = 1.0
     model: str = "hosek-wilkie"
     params: dict = field(default_factory=dict)
+    up: tuple[float, float, float] = (0.0, 0.0, 1.0)  # world up of the sky it belongs to
 
 
 @dataclass
@@ -130,6 +135,10 @@ class SkyLight(Light):
     up: tuple[float, float, float] = (0.0, 0.0, 1.0)
     model: str = "hosek-wilkie"
     params: dict = field(default_factory=dict)
+    # What the sky gives below the horizon: "black" (Mitsuba 3 sunsky) or
+    # "horizon" (LuxCore sky2 without ground: the model with cos(theta)
+    # clamped to 0, measured; see assets/sky.py).
+    below_horizon: str = "black"
 
 
 @dataclass

@@ -11,6 +11,11 @@ Conventions:
   at the origin with `radius`; disk in z = `height`, normal +z; cylinder about
   +z from `z_min` to `z_max`; rectangle [-1,1]^2 in z = 0, normal +z
   (Mitsuba); cube [-1,1]^3 (Mitsuba).
+- Rectangle uv (canonical, v up): ``((x + 1)/2, (1 - y)/2)`` at object point
+  (x, y, 0): what Mitsuba's rectangle shows (its own uv is ((x+1)/2, (y+1)/2)
+  with v = 0 at the image top; measured with si.uv), so an image appears
+  upside down seen from +z with +y up. Writers of meshes use it for the
+  rectangle's vertices.
 """
 
 from __future__ import annotations

@@ -64,6 +64,9 @@ class ImageTexture(Texture):
     scale: float = 1.0
     invert: bool = False
     max_anisotropy: float = 8.0
+    # Which channel a float texture reads (LuxCore ``channel``: ``alpha``,
+    # ``red``, ``mean``, ...); None is the renderer's default (luminance/mean).
+    channel: str | None = None
 
 
 @dataclass

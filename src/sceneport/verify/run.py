@@ -52,14 +52,14 @@ def _mitsuba(scene_file, workdir, width, spp, seed):
 
 
 def _luxcore(scene_file, workdir, width, spp, seed):
-    from .luxcore import render
+    from .luxcore_process import render  # pyluxcore in a child process: see there
     r = render(str(scene_file), width=width, spp=spp, seed=seed + 1)
     return r.image, r.seconds
 
 
 def _luxrender(scene_file, workdir, width, spp, seed):
-    from .luxcore import render_lxs
-    r = render_lxs(str(scene_file), width=width, spp=spp, seed=seed + 1)
+    from .luxcore_process import render
+    r = render(str(scene_file), width=width, spp=spp, seed=seed + 1, lxs=True)
     return r.image, r.seconds
 
 
@@ -184,7 +184,9 @@ def verify(source: str, targets: list[str], outdir: str, *, width: int = 64, spp
         r = Render(label=target, format=target)
         start = time.perf_counter()
         try:
-            written = api.write(small, str(out / target), target, force=force)
+            renderer = RENDERERS.get(target)
+            flavour = renderer.name if renderer and renderer.name in api.RENDERER_FLAVOURS.get(target, ()) else None
+            written = api.write(small, str(out / target), target, force=force, renderer=flavour)
         except SceneError as e:
             r.status, r.message = "convert-failed", str(e)
             results.append(r)

@@ -16,8 +16,10 @@ STATUS = {
     "status": "reader done; writers in progress",
     "read": "0.x and 2.x/3.x XML: include, default/$name, path, ref/alias (cycle-checked), every transform "
             "element, rgb/srgb/spectrum/blackbody values, every plugin family lowered (see read.py)",
-    "read_not_yet": "0.x equally spaced <spectrum> lists; rectangle/disk/sphere uv orientation (Mitsuba's "
-                    "v = 0 is the image top) is not converted; textured emission",
+    "read_not_yet": "0.x equally spaced <spectrum> lists; disk/sphere uv orientation (Mitsuba's v = 0 is the "
+                    "image top) is not converted (the rectangle's is); textured emission",
+    "write_not_yet": "exact 12-triangle boxes are written as meshes, not <cube>; Loop subdivision surfaces "
+                     "are written as their control mesh",
 }
 
 

@@ -21,7 +21,7 @@ from ...scene import media as MD
 from ...scene import shapes as S
 from ...scene import textures as T
 from ...scene.scene import Scene
-from ...scene.spectra import RGB, Blackbody, NamedSpectrum, SampledSpectrum
+from ...scene.spectra import RGB, Blackbody, NamedSpectrum, SampledSpectrum, sampled_luminance
 from . import xml as X
 from .bsdfs import BsdfLowering, scaled
 from .presets import KNOWN
@@ -249,7 +249,16 @@ class _Reader(BsdfLowering):
             if abs(a[0, 1]) > 1e-12 or abs(a[1, 0]) > 1e-12:
                 self.warn("approximated", "a rotated or sheared to_uv is kept as its scale and offset",
                           t.props["to_uv"].loc)
-            su, sv, du, dv = a[0, 0], a[1, 1], a[0, 3] if a.shape[1] == 4 else a[0, 2], a[1, 3] if a.shape[1] == 4 else a[1, 2]
+            # Mitsuba 3 reads a 2D transform from the 4x4 one's rows and columns
+            # 0, 1, 3, and a 9-value <matrix> as the upper-left 3x3 of a 4x4
+            # (measured with Mitsuba 3.9: mi.traverse(bitmap)["to_uv"] of
+            # <matrix value="2 0 0.25 0 3 0.5 0 0 1"/> is diag(2, 3, 1)), so a
+            # translation written in the third column of a 3x3 does not move uv.
+            if abs(a[0, 2]) > 1e-12 or abs(a[1, 2]) > 1e-12:
+                self.warn("dropped", "to_uv: the third column of this matrix (a 2D translation in a 3x3 <matrix>?) "
+                          "is ignored, as Mitsuba 3 ignores it; write <translate> for a uv offset",
+                          t.props["to_uv"].loc)
+            su, sv, du, dv = a[0, 0], a[1, 1], a[0, 3], a[1, 3]
         # 0.6 texture.cpp: uv' = uv * (uscale, vscale) + (uoffset, voffset).
         su, sv = t.float("uscale", su), t.float("vscale", sv)
         du, dv = t.float("uoffset", du), t.float("voffset", dv)
@@ -356,6 +365,12 @@ class _Reader(BsdfLowering):
         # projector (and the envmaps and skies, read elsewhere) have a `scale`.
         default = D65 if e.v06 and e.type in ("point", "directional", "constant", "area") else 1.0
         v, f = self.spectrum_of(e, name, default, light=True)
+        if isinstance(v, SampledSpectrum):
+            # Mitsuba takes an emitter's spectrum as absolute radiance (mitsuba3
+            # src/emitters/area.cpp evaluates it as given); the model's light
+            # spectra are luminance-normalised with the magnitude in `scale`
+            # (scene/lights.py, pbrt-v4's convention).
+            f *= sampled_luminance(v)
         if e.type == "projector":
             f *= e.float("scale", 1.0)
         return v, f
@@ -499,11 +514,12 @@ class _Reader(BsdfLowering):
             bsdfs.append(s.get("bsdf", ("plugin",)).value)
         if len(bsdfs) > 1:
             raise SceneError(f"shape '{t}' has {len(bsdfs)} bsdfs; one is allowed", s.loc)
-        mat = self.material(bsdfs[0]) if bsdfs else self.default_material()
+        ems = s.child_plugins("emitter")
+        transition = s.has("interior") or s.has("exterior")
+        mat = self.material(bsdfs[0]) if bsdfs else self.default_material(s, bool(ems), transition)
         common["material"] = mat
         if mat in self.mask_alpha:
             common["alpha"] = self.mask_alpha[mat]
-        ems = s.child_plugins("emitter")
         if ems:
             e = ems[0]
             self.visit(e)
@@ -523,15 +539,27 @@ class _Reader(BsdfLowering):
             # Mitsuba bakes to_world into the vertices and takes the face normal
             # from the world-space cross product, so a mirroring to_world turns it
             # over; canonical (pbrt) keeps the object-space side (shapes.py).
-            flip ^= bool(np.linalg.det(m[:3, :3]) < 0)
-            shape = S.TriangleMesh(**common, mesh=self.mesh(s), reverse_orientation=flip)
+            # Vertex normals (transformed as normals) decide when the mesh has
+            # them: then nothing turns (measured with Mitsuba 3 renders, see
+            # tests/test_mitsuba_read.py emitting-side tests). Only a mirrored
+            # mesh is loaded here to know.
+            mesh = self.mesh(s)
+            if np.linalg.det(m[:3, :3]) < 0 and mesh.normals is None:
+                flip = not flip
+            shape = S.TriangleMesh(**common, mesh=mesh, reverse_orientation=flip)
         elif t == "sphere":
             c = s.point("center", np.zeros(3))
+            # A mirroring to_world turns Mitsuba 3's sphere inside out (measured, as
+            # for meshes), not its rectangle, disk or cube (see write.py shape()).
+            flip ^= bool(np.linalg.det(m[:3, :3]) < 0)
             shape = S.Sphere(**{**common, "transform": m @ _translate(c)}, radius=s.float("radius", 1.0),
                              reverse_orientation=flip)
         elif t == "disk":
             shape = S.Disk(**common, reverse_orientation=flip)
         elif t == "rectangle":
+            # The canonical rectangle's uv is Mitsuba's (scene/shapes.py). A mirrored
+            # Mitsuba rectangle keeps its emitting side but swaps interior and
+            # exterior media (measured); the model has one side: the emitting one.
             shape = S.Rectangle(**common, reverse_orientation=flip)
         elif t == "cube":
             shape = S.Cube(**common, reverse_orientation=flip)
@@ -545,11 +573,22 @@ class _Reader(BsdfLowering):
             shape = S.UnknownShape(**common, type=t, source_format=self.fmt, params=self.unknown(s, "shape"))
         return [shape]
 
-    def default_material(self) -> str:
-        # Mitsuba gives a shape without a bsdf a one-sided diffuse of 0.5.
-        name = "mitsuba-default-diffuse"
+    def default_material(self, s: X.Plugin, emits: bool, transition: bool) -> str:
+        """The bsdf Mitsuba gives a shape that has none. Mitsuba 3: a one-sided
+        diffuse of 0.5, media or not (mitsuba3 src/render/shape.cpp; measured:
+        mi.load_string gives SmoothDiffuse to a medium boundary). 0.6
+        (src/librender/shape.cpp Shape::configure): an emitter gets a black
+        diffuse, a medium transition the null bsdf, any other shape a diffuse
+        of 0.5."""
+        if s.v06 and emits:
+            name, mat = "mitsuba06-default-emitter", M.Diffuse(reflectance=0.0, one_sided=True)
+        elif s.v06 and transition:
+            name, mat = "mitsuba06-default-null", M.Interface()
+        else:
+            name, mat = "mitsuba-default-diffuse", M.Diffuse(reflectance=0.5, one_sided=True)
         if name not in self.scene.materials:
-            self.scene.materials[name] = M.Diffuse(name=name, reflectance=0.5, one_sided=True)
+            mat.name = name
+            self.scene.materials[name] = mat
         return name
 
     def mesh(self, s: X.Plugin) -> S.MeshData:
@@ -577,8 +616,13 @@ class _Reader(BsdfLowering):
                           s.props[opt].loc)
                 s.get(opt)
         kind = s.type
+        # The file's own uv convention, for writers that copy it: a PLY read
+        # with flip_tex_coords stores v up (pbrt's PLY convention, "ply"); one
+        # read without stores Mitsuba's v = 0 at the image top ("mitsuba-ply",
+        # which a pbrt writer must not copy as it is).
+        file_format = "mitsuba-ply" if kind == "ply" and not flip_tc else kind
         return S.MeshData(loader=lambda: _load_mesh(kind, full, index, flip_tc, face_normals),
-                          source_file=full, source_format=kind)
+                          source_file=full, source_format=file_format)
 
     # ------------------------------------------------------------------ sensor
 
@@ -782,7 +826,7 @@ class _Reader(BsdfLowering):
             elif p.tag == "bsdf":
                 self.material(p)
             elif p.tag == "texture":
-                self.texture(p, "spectrum", p.id or p.type)
+                continue  # lowered where it is used, with that use's kind (float or spectrum); see below
             elif p.tag == "medium":
                 self.medium(p)
             elif p.tag == "emitter" and p.type == "area":
@@ -796,6 +840,9 @@ class _Reader(BsdfLowering):
                 self.visit(p)
                 self.check_known(p)
                 self.unknown(p, f"a top-level {p.tag} is not used")
+        for p in top:
+            if p.tag == "texture" and id(p) not in self.tex_cache:
+                self.texture(p, "spectrum", p.id or p.type)  # a top-level texture nothing uses
         if not integrators:
             # Mitsuba 3's default when a scene has none: path, max_depth -1 (scene.cpp).
             sc.options.integrator = cam.Integrator("path", -1)

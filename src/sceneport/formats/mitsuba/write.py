@@ -397,8 +397,30 @@ class _Writer:
                 if not _is_zero(getattr(m, fld)):
                     self.note("dropped", f"{what}: the coat's medium {fld} has no Mitsuba equivalent")
             return el, False
+        if isinstance(m, M.CoatedConductor) and not self.v3:
+            # 0.6 src/bsdfs/coating.cpp, roughcoating.cpp: a dielectric layer
+            # (intIOR, extIOR, thickness, sigmaA) over a nested bsdf, by an
+            # adding-equation approximation (pbrt-v4 simulates the layers).
+            rough = not m.interface_roughness.is_smooth
+            self.note("approximated", f"{what}: a coated conductor is written as Mitsuba 0.6 "
+                      f"{'rough' if rough else ''}coating over a conductor (0.6 approximates the layer)")
+            el = self.plugin("bsdf", "roughcoating" if rough else "coating")
+            el.add(self.ior("int_ior", m.interface_eta, what), self.prop("float", "ext_ior", 1.0))
+            if not isinstance(self.resolve(m.thickness), (int, float)):
+                self.note("approximated", f"{what}: a textured coat thickness is written as 1")
+            el.add(self.prop("float", "thickness", self.resolve(m.thickness)
+                             if isinstance(self.resolve(m.thickness), (int, float)) else 1.0))
+            if rough:
+                self.roughness(el, m.interface_roughness, what, textures_ok=True, anisotropic_ok=False)
+            for fld in ("albedo", "g"):
+                if not _is_zero(getattr(m, fld)):
+                    self.note("dropped", f"{what}: the coat's medium {fld} has no Mitsuba equivalent")
+            base = M.Conductor(name=m.name, eta=m.conductor_eta, k=m.conductor_k, reflectance=m.reflectance,
+                               roughness=m.conductor_roughness)
+            el.add(self.bsdf_core(base)[0])
+            return el, False
         if isinstance(m, M.CoatedConductor):
-            self.note("approximated", f"{what}: a coated conductor is written as Mitsuba's "
+            self.note("approximated", f"{what}: Mitsuba 3 has no coating; a coated conductor is written as its "
                       f"{'rough' if not m.conductor_roughness.is_smooth else ''}conductor without its coat")
             base = M.Conductor(name=m.name, eta=m.conductor_eta, k=m.conductor_k, reflectance=m.reflectance,
                                roughness=m.conductor_roughness)
@@ -695,7 +717,8 @@ class _Writer:
         key = id(mesh)
         if key in self.mesh_files:
             return self.mesh_files[key]
-        if mesh.source_file and mesh.source_format == "ply" and not mesh.loaded and self._ply_copy_ok(mesh):
+        if mesh.source_file and mesh.source_format in ("ply", "mitsuba-ply") and not mesh.loaded \
+                and self._ply_copy_ok(mesh):
             rel = self.asset(mesh.source_file)
         else:
             from ...assets.ply import write_ply
@@ -714,8 +737,9 @@ class _Writer:
 
     def _ply_copy_ok(self, mesh: S.MeshData) -> bool:
         """A source PLY can be copied when its uv convention is Mitsuba's
-        (a Mitsuba source) or it has no uv at all."""
-        if self.from_mitsuba:
+        (read by the Mitsuba reader without flip_tex_coords: "mitsuba-ply")
+        or it has no uv at all."""
+        if mesh.source_format == "mitsuba-ply":
             return True
         from ...assets.ply import read_ply_header
         src = mesh.source_file if os.path.isabs(mesh.source_file) else os.path.join(self.scene.base_dir, mesh.source_file)
@@ -737,6 +761,23 @@ class _Writer:
             # Mitsuba has no subdivision surfaces; the writer does not subdivide yet.
             self.note("approximated", f"{what}: a Loop subdivision surface ({s.levels} levels) is written as its "
                       "control mesh, not subdivided")
+        if isinstance(s, S.TriangleMesh) and not s.mesh.source_file and not (s.media and _det3(m) < 0):
+            # Inline meshes only: a file's mesh is not loaded just to look. Not
+            # under a mirror with media: a mirrored Mitsuba rectangle keeps its
+            # emitting side but swaps its interior and exterior (measured).
+            exact, kind = exact_rectangle(s.mesh), S.Rectangle
+            if exact is None:
+                exact, kind = exact_box(s.mesh), S.Cube
+            if exact is not None:
+                local, reverse = exact
+                # Not an approximation (same surface and side, uv where it has
+                # one), but it changes the shape's kind: diagnostics has no closed
+                # code for that yet.
+                self.note("approximated", f"{what}: a {'12-triangle box' if kind is S.Cube else 'two-triangle parallelogram'} "
+                          f"written as Mitsuba's {'cube' if kind is S.Cube else 'rectangle'} (the same surface "
+                          "and side)", "note")
+                s = _as_primitive(s, kind, local, reverse)
+                m = np.asarray(s.transform, dtype=np.float64)
         if isinstance(s, (S.TriangleMesh, S.SubdivisionSurface)):
             el = self.plugin("shape", "ply").add(self.prop("string", "filename", self.mesh_file(s.mesh)))
             # pbrt flips a triangle's geometric normal under a handedness-swapping
@@ -768,6 +809,7 @@ class _Writer:
                 El("point", {"name": "p1", "x": "0", "y": "0", "z": fmt(s.z_max)}),
                 self.prop("float", "radius", s.radius), self.transform("to_world", m))
         elif isinstance(s, S.Rectangle):
+            # The canonical rectangle's uv is Mitsuba's (scene/shapes.py).
             el = self.plugin("shape", "rectangle").add(self.transform("to_world", m))
         elif isinstance(s, S.Cube):
             el = self.plugin("shape", "cube").add(self.transform("to_world", m))
@@ -775,7 +817,12 @@ class _Writer:
             kind = s.type if isinstance(s, S.UnknownShape) else type(s).__name__
             self.note("dropped", f"{what}: '{kind}' has no {self.version} shape; not written")
             return None
-        if not isinstance(s, (S.TriangleMesh, S.SubdivisionSurface)) and _det3(m) < 0:
+        # Under a mirroring to_world, Mitsuba 3's rectangle, disk and cube keep
+        # their emitting side, as pbrt (canonical) does: their normal is
+        # to_world applied to a Normal3f (mitsuba3 src/shapes/rectangle.cpp,
+        # disk.cpp). Its sphere turns inside out, like a mesh. Measured with
+        # renders: tests/test_mitsuba_write.py test_mirrored_shape_keeps_its_emitting_side.
+        if isinstance(s, S.Sphere) and _det3(m) < 0:
             flip = not flip
         if s.name and s.name not in self.shape_ids:
             self.shape_ids.add(s.name)
@@ -1198,6 +1245,125 @@ class _Writer:
                                                          self.transform("to_world", inst.transform)))
         head = f"<!-- Converted by sceneport from {sc.source_format or 'the canonical model'} to {self.version} -->"
         return '<?xml version="1.0" encoding="utf-8"?>\n' + head + "\n" + "\n".join(root.render()) + "\n"
+
+
+def exact_rectangle(mesh: S.MeshData, tol: float = 1e-6):
+    """(A, reversed) with mesh = A(canonical rectangle), when the mesh is
+    exactly one: 4 vertices forming a parallelogram, 2 triangles split along a
+    diagonal, both wound toward A's +z (reversed False) or both against it
+    (True), flat normals on that side or none, uvs equal to the canonical
+    rectangle's (scene/shapes.py) or none, no tangents or face ids. None
+    otherwise."""
+    p, idx = mesh.positions, mesh.indices
+    if p is None or idx is None or len(p) != 4 or len(idx) != 2 or mesh.tangents is not None \
+            or mesh.face_ids is not None or sorted(set(np.asarray(idx).ravel().tolist())) != [0, 1, 2, 3]:
+        return None
+    p = np.asarray(p, dtype=np.float64)
+    size = float(np.abs(p).max()) or 1.0
+    shared = set(idx[0].tolist()) & set(idx[1].tolist())
+    for o in range(4):
+        for j in range(4):
+            for k in range(4):
+                rest = {0, 1, 2, 3} - {o, j, k}
+                if len({o, j, k}) < 3 or len(rest) != 1:
+                    continue
+                corner = rest.pop()
+                x, y = (p[j] - p[o]) / 2, (p[k] - p[o]) / 2
+                n = np.cross(x, y)
+                if np.linalg.norm(n) < 1e-12 * size * size or \
+                        np.abs(p[o] + 2 * x + 2 * y - p[corner]).max() > tol * size:
+                    continue
+                if shared not in ({o, corner}, {j, k}):
+                    continue  # two triangles over the same half
+                sides = {bool(np.dot(np.cross(p[b] - p[a], p[c] - p[a]), n) > 0) for a, b, c in idx}
+                if len(sides) != 1:
+                    return None  # the two triangles face opposite ways
+                facing = 1.0 if sides.pop() else -1.0  # -1: wound against +z, a reversed rectangle
+                unit = n / np.linalg.norm(n)
+                if mesh.normals is not None and np.abs(np.asarray(mesh.normals, dtype=np.float64)
+                                                       / np.linalg.norm(mesh.normals, axis=1)[:, None]
+                                                       - facing * unit).max() > tol:
+                    continue
+                if mesh.uvs is not None:
+                    # The canonical rectangle's uv at corner (x, y): ((x+1)/2, (1-y)/2).
+                    uv = np.asarray(mesh.uvs, dtype=np.float64)
+                    want = {o: (0, 1), j: (1, 1), k: (0, 0), corner: (1, 0)}
+                    if any(np.abs(uv[i] - want[i]).max() > tol for i in range(4)):
+                        continue
+                a = np.eye(4)
+                a[:3, 0], a[:3, 1], a[:3, 2], a[:3, 3] = x, y, unit, p[o] + x + y
+                return a, facing < 0
+    return None
+
+
+def exact_box(mesh: S.MeshData, tol: float = 1e-6):
+    """(A, reversed) with mesh = A(canonical cube [-1,1]^3), when the mesh is
+    exactly a box: 8 distinct corner positions of a parallelepiped, 12
+    triangles, two per face split along a diagonal, all wound outward
+    (reversed False) or all inward (True); no uvs (the cube's uv is not
+    defined in the model), normals none or flat per face. None otherwise."""
+    p, idx = mesh.positions, mesh.indices
+    if p is None or idx is None or len(idx) != 12 or mesh.uvs is not None or mesh.tangents is not None \
+            or mesh.face_ids is not None:
+        return None
+    p = np.asarray(p, dtype=np.float64)
+    idx = np.asarray(idx)
+    size = float(np.abs(p).max()) or 1.0
+    corners = np.unique(np.round(p[np.unique(idx)] / (tol * size)), axis=0) * (tol * size)
+    if len(corners) != 8:
+        return None
+    o = corners[0]
+    d = corners[1:] - o
+    from itertools import combinations
+    for i, j, k in combinations(range(7), 3):
+        a, b, c = d[i], d[j], d[k]
+        if abs(np.linalg.det(np.column_stack([a, b, c]))) < 1e-9 * size ** 3:
+            continue
+        want = np.array([a, b, c, a + b, a + c, b + c, a + b + c])
+        if not all(np.abs(want - q).max(axis=1).min() <= 4 * tol * size for q in d):
+            continue
+        local = np.eye(4)
+        local[:3, 0], local[:3, 1], local[:3, 2], local[:3, 3] = a / 2, b / 2, c / 2, o + (a + b + c) / 2
+        break
+    else:
+        return None
+    inv = np.linalg.inv(local)
+    q = (inv[:3, :3] @ p.T).T + inv[:3, 3]  # vertices in cube space
+    if np.abs(np.abs(q) - 1).max() > 1e-5:
+        return None
+    faces: dict[tuple[int, int], list] = {}
+    sides = []
+    for tri in idx:
+        t = q[tri]
+        axis = [ax for ax in range(3) if np.ptp(t[:, ax]) < 1e-5]
+        if len(axis) != 1:
+            return None
+        ax = axis[0]
+        sign = int(np.sign(t[0, ax]))
+        n = np.cross(p[tri[1]] - p[tri[0]], p[tri[2]] - p[tri[0]])  # the mesh's own side
+        outward = inv[:3, :3].T @ (np.eye(3)[ax] * sign)  # the face's outward normal in mesh space
+        sides.append(bool(np.dot(n, outward) > 0))
+        faces.setdefault((ax, sign), []).append(t)
+        if mesh.normals is not None:
+            nn = np.asarray(mesh.normals, dtype=np.float64)[tri]
+            nn = nn / np.linalg.norm(nn, axis=1)[:, None]
+            if np.abs(nn - outward / np.linalg.norm(outward)).max() > tol and \
+                    np.abs(nn + outward / np.linalg.norm(outward)).max() > tol:
+                return None
+    if len(faces) != 6 or any(len(ts) != 2 for ts in faces.values()) or len(set(sides)) != 1:
+        return None
+    for t1, t2 in faces.values():
+        shared = [v for v in t1 if np.abs(t2 - v).max(axis=1).min() < 1e-5]
+        if len(shared) != 2 or abs(np.linalg.norm(shared[0] - shared[1]) - 2 * math.sqrt(2)) > 1e-5:
+            return None  # the two triangles must split the face along a diagonal
+    return local, not sides[0]
+
+
+def _as_primitive(s: S.TriangleMesh, kind, local: np.ndarray, reverse: bool) -> S.Shape:
+    end = None if s.transform_end is None else np.asarray(s.transform_end) @ local
+    return kind(transform=np.asarray(s.transform) @ local, material=s.material, emission=s.emission,
+                media=s.media, reverse_orientation=s.reverse_orientation ^ reverse, alpha=s.alpha, name=s.name,
+                transform_end=end)
 
 
 def _material_order(scene: Scene) -> list[str]:

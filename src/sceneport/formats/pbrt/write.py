@@ -62,6 +62,9 @@ class _Writer:
         self.out = out
         self.v4 = version == "pbrt-v4"
         self.version = version
+        # The image-file vocabulary of the target (passes/textures.py): rs_pbrt
+        # reads pbrt-v3 with .hdr environment maps only.
+        self.image_target = "pbrt-v3/rs_pbrt" if not self.v4 and out.renderer == "rs_pbrt" else version
         self.diags = diags
         self.lines: list[str] = []
         self.main_name = main_name
@@ -489,12 +492,17 @@ class _Writer:
         key = id(mesh)
         if key in self.mesh_files:
             return [f'"string filename" "{self.mesh_files[key]}"']
-        if mesh.source_file and mesh.source_format == "ply" and not mesh.loaded:
+        # A PLY file is copied when its uvs are in pbrt's convention (v up, the
+        # canonical one: source_format "ply") or it has none. Mitsuba's PLY
+        # ("mitsuba-ply") and LuxCore's ("luxcore-ply") store v = 0 at the image
+        # top (FORMAT-FACTS "Image textures"): re-encoded from canonical arrays.
+        from_ply = bool(mesh.source_file) and (mesh.source_format or "").endswith("ply")
+        if from_ply and not mesh.loaded and (mesh.source_format == "ply" or not _ply_has_uvs(mesh.source_file)):
             rel = self.asset(mesh.source_file)
             self.mesh_files[key] = rel
             return [f'"string filename" "{rel}"']
         mesh.load()
-        if len(mesh.positions) > INLINE_LIMIT or (mesh.source_file and mesh.source_format == "ply"):
+        if len(mesh.positions) > INLINE_LIMIT or from_ply:
             from ...assets.ply import write_ply
             stem = os.path.splitext(os.path.basename(mesh.source_file))[0] if mesh.source_file else "mesh"
             self.mesh_count += 1
@@ -738,12 +746,12 @@ class _Writer:
     def envmap(self, light: L.EnvironmentLight) -> str:
         if light.image is not None:  # a baked sky (passes/sky.py): saved as this target reads it
             from ...passes.textures import env_map_for_target
-            return env_map_for_target(light.image, light.mapping, self.version, self.out, "sky")
+            return env_map_for_target(light.image, light.mapping, self.image_target, self.out, "sky")
         want = "equal-area" if self.v4 else "equirect"
         if light.mapping == want:
-            if not self.v4:  # rs_pbrt reads only .hdr environment maps (FORMAT-FACTS): re-encode the others
+            if not self.v4:  # a type pbrt-v3 (or rs_pbrt: only .hdr, FORMAT-FACTS) cannot read is re-encoded
                 from ...passes.textures import env_file_for_target
-                hdr = env_file_for_target(light.filename, light.mapping, self.version, self.out, self.diags,
+                hdr = env_file_for_target(light.filename, light.mapping, self.image_target, self.out, self.diags,
                                           self.scene.base_dir, light.encoding)
                 if hdr is not None:
                     return hdr[0]
@@ -757,8 +765,8 @@ class _Writer:
         img = read_image(src)
         conv = EM.equirect_to_equal_area(img) if want == "equal-area" else EM.equal_area_to_equirect(img)
         stem = os.path.splitext(os.path.basename(light.filename))[0]
-        # pbrt-v3 output goes to rs_pbrt too, which reads only .hdr environment maps (FORMAT-FACTS)
-        ext = ".exr" if self.v4 else ".hdr"
+        from ...passes.textures import ENV_MAP_EXT
+        ext = ENV_MAP_EXT[self.image_target]
         rel = self.out.unique(f"textures/{stem}-{'equalarea' if want == 'equal-area' else 'equirect'}{ext}")
         write_image(self.out.path(rel), conv)
         self.note("asset", f"environment map '{light.filename}' resampled from {light.mapping} to {want}: {rel}", "note")
@@ -1173,6 +1181,19 @@ def _has_specular(scene: Scene) -> bool:
     return False
 
 
+def _ply_has_uvs(path: str) -> bool:
+    """Whether a PLY file's vertices carry texture coordinates (any name
+    assets/ply.py reads as uv); unreadable headers count as having them."""
+    from ...assets.ply import read_ply_header
+    try:
+        header = read_ply_header(path)
+    except Exception:  # noqa: BLE001 - then the file is re-encoded, which reports its own errors
+        return True
+    names = {q.get("name") for el in header.get("elements", []) if el.get("name") == "vertex"
+             for q in el.get("properties", [])}
+    return bool(names & {"u", "v", "s", "t", "texture_u", "texture_v", "texture_s", "texture_t"})
+
+
 def _without_emission(s: S.Shape) -> S.Shape:
     import copy
     s2 = copy.copy(s)
@@ -1184,8 +1205,9 @@ def primitive_mesh(s: S.Shape) -> S.MeshData:
     """Rectangle and cube as triangle meshes (Mitsuba's definitions)."""
     if isinstance(s, S.Rectangle):
         p = np.array([[-1, -1, 0], [1, -1, 0], [1, 1, 0], [-1, 1, 0]], dtype=np.float64)
+        # The canonical rectangle's uv, ((x+1)/2, (1-y)/2) (scene/shapes.py: Mitsuba's, v counted up).
         return S.MeshData(p, np.array([[0, 1, 2], [0, 2, 3]]), np.tile([0.0, 0.0, 1.0], (4, 1)),
-                          np.array([[0, 0], [1, 0], [1, 1], [0, 1]], dtype=np.float64))
+                          np.array([[0, 1], [1, 1], [1, 0], [0, 0]], dtype=np.float64))
     pos, idx, nrm, uv = [], [], [], []
     for axis in range(3):
         for sign in (-1.0, 1.0):

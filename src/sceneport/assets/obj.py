@@ -1,0 +1,609 @@
+"""Wavefront OBJ triangle meshes: read.
+
+`read_obj(path)` returns a dict following `sceneport.scene.shapes.MeshData`
+plus the per-face material and group of every triangle:
+
+- ``positions`` (n, 3) float64, ``indices`` (m, 3) int32 (int64 beyond 2^31
+  vertices), ``normals`` (n, 3) or None, ``uvs`` (n, 2) or None, as stored:
+  OBJ's v axis points up with (0, 0) at the bottom-left of the image, which is
+  the canonical convention (Mitsuba flips it on load because its own v points
+  down: mitsuba3 src/shapes/obj.cpp ``flip_tex_coords`` default true).
+  ``face_ids`` is None (OBJ has none).
+- ``face_materials`` (m,) int32: index into ``materials`` (the ``usemtl``
+  names in order of first use), -1 before any ``usemtl``;
+  ``face_groups`` (m,) int32 into ``groups`` (the first name of each ``g``
+  line; an ``o`` line starts a group too, named by the object: both label
+  the faces that follow; -1 before any), ``mtllibs`` the ``mtllib`` file
+  names. (Mitsuba 3's OBJ loader ignores all of these: one mesh per file.)
+- Polygons are triangulated as a fan in file order, ``(v0 v1 v2) (v0 v2 v3)
+  ..`` (as mitsuba3 src/shapes/obj.cpp does: ``tri[1] = tri[2]; tri[2] =
+  id``), so winding is kept and the triangles of a polygon are consecutive.
+
+Vertices: OBJ indexes positions, uvs and normals separately. When every face
+corner uses the same index for all three (or only positions are given), the
+vertex arrays are returned as stored, unreferenced vertices included.
+Otherwise the mesh is re-indexed by unique (position, uv, normal) triples in
+order of first use, like Mitsuba's OBJ loader (a hash map keyed on the
+triple, mitsuba3 src/shapes/obj.cpp, which also drops unreferenced vertices)
+and assimp's: vertices are split where the triples differ. Negative
+(relative) indices are resolved against the elements defined before the
+line, as the OBJ specification says (Mitsuba 3 does not accept them).
+
+`read_obj_parts(path)` splits the same mesh by (material, group), in order of
+first appearance: ``[(material_name or None, group_name or None, mesh)]``,
+each mesh compacted to the vertices it uses.
+
+Pass ``info={}`` to learn what was not used: ``info["unused"]`` maps each
+statement or datum not in the returned mesh (``s``, ``l``, ``p``, ``vp``,
+``v w``, ``vertex colours``, ``vt w``, ...) to the number of lines that had
+it; ``info["skipped_faces"]`` counts faces of fewer than 3 corners;
+``info["dropped"]`` names arrays dropped because only some faces had them
+(a mesh with normals on some faces and not on others loses its normals: a
+renderer would otherwise see zero normals).
+
+Bad input (a malformed number, an index 0 or out of range, a face with
+corners of different forms ``1/2`` and ``1//3``) raises `SceneError` at
+``file:line:col``.
+
+Speed and memory: the file is memory-mapped and parsed in blocks of about
+8 MB with numpy (line kinds from the first bytes of each line; the numbers
+of each kind parsed with one C-level ``np.fromstring`` call per block, about
+50 MB/s for floats, which bounds the whole reader), so the temporaries are
+a few times the block size and the result arrays are built once (block
+parts are freed as they are concatenated). Corner indices are int32. The
+re-indexing of the split case sorts one int64 key per corner (``np.unique``):
+about 100 bytes per triangle while it runs. Only statements other than
+``v vt vn f`` (groups, materials...) go through Python one line at a time.
+A vectorised fixed-point float parser was tried and was slower than
+``np.fromstring`` (one numpy pass per character column).
+"""
+
+from __future__ import annotations
+
+import mmap
+import os
+import re
+
+import numpy as np
+
+from ..diagnostics import SceneError, SourceLoc
+
+__all__ = ["read_obj", "read_obj_parts"]
+
+_BLOCK = 8 << 20  # bytes of text per block: the temporaries are a few times this
+_TOKEN = re.compile(rb"\S+")
+# line kinds
+_OTHER, _V, _VT, _VN, _F, _SKIP = 0, 1, 2, 3, 4, 5
+
+
+class _Bad(Exception):
+    def __init__(self, message: str, line: int = 0, col: int = 0):
+        super().__init__(message)
+        self.message, self.line, self.col = message, line, col
+
+
+def _open(path: str):
+    try:
+        with open(path, "rb") as f:
+            try:
+                return mmap.mmap(f.fileno(), 0, access=mmap.ACCESS_READ)
+            except ValueError:  # empty file
+                return b""
+    except FileNotFoundError:
+        raise SceneError("OBJ file not found", SourceLoc(path), code="missing-file") from None
+    except OSError as e:
+        raise SceneError(f"cannot read OBJ file: {e.strerror or e}", SourceLoc(path)) from None
+
+
+def _exclusive(counts) -> np.ndarray:
+    """Exclusive prefix sum: where each run starts (int64)."""
+    c = np.asarray(counts, np.int64)
+    return np.cumsum(c) - c
+
+
+def _close(data) -> None:
+    if isinstance(data, mmap.mmap):
+        try:
+            data.close()
+        except BufferError:  # a traceback still holds a view of it: the GC closes it
+            pass
+
+
+_BLANK = np.zeros(256, bool)
+_BLANK[[9, 10, 11, 12, 13, 32]] = True  # whitespace and the newline
+
+
+def _is_space(b: np.ndarray) -> np.ndarray:
+    """Blanks within a line (not the newline)."""
+    return _BLANK[b] & (b != 10)
+
+
+def _numbers(buf: bytes, dtype, expected: int, what: str, lines):
+    """Parse whitespace-separated numbers; on failure find the bad line."""
+    try:
+        vals = np.fromstring(buf, dtype=dtype, sep=" ") if buf.strip() else np.empty(0, dtype)
+    except ValueError:
+        vals = None
+    if vals is not None and len(vals) == expected:
+        return vals
+    for text, lineno in lines():  # slow path, only to report the error
+        keyword = re.match(rb"\s*\S+", text)
+        for tok in _TOKEN.finditer(text, keyword.end()):
+            value = tok.group().replace(b"/", b" ").split() if dtype != np.float64 else [tok.group()]
+            try:
+                for v in value:
+                    float(v) if dtype == np.float64 else int(v)
+            except ValueError:
+                raise _Bad(f"bad {what}: {tok.group().decode('latin-1')!r} is not a number", lineno,
+                           tok.start() + 1) from None
+    raise _Bad(f"bad {what}")
+
+
+class _Block:
+    """One block of whole lines: byte array, line starts/ends, first non-blank."""
+
+    def __init__(self, u8: np.ndarray, line0: int):
+        self.u8 = u8
+        nl = np.flatnonzero(u8 == 10)
+        self.starts = np.concatenate([[0], nl + 1])
+        self.ends = np.concatenate([nl, [len(u8)]])
+        if self.starts[-1] == len(u8):  # the block ends with a newline
+            self.starts, self.ends = self.starts[:-1], self.ends[:-1]
+        self.line0 = line0  # 1-based number of the block's first line
+        # first non-blank byte of each line (== end for a blank line); lines
+        # rarely start with blanks, so advance only those, a byte at a time
+        first = self.starts.copy()
+        todo = np.flatnonzero(first < self.ends)
+        while len(todo):
+            todo = todo[_is_space(u8[first[todo]])]
+            first[todo] += 1
+            todo = todo[first[todo] < self.ends[todo]]
+        self.first = first
+        self.kinds = self._kinds()
+        self.kind_of_byte = None  # the kind of each byte's line, made when needed
+        self.newlines = None      # newline positions in the last `bodies` buffer
+
+    def byte(self, pos: np.ndarray) -> np.ndarray:
+        """Bytes at pos, 10 (newline) beyond the block."""
+        out = np.full(len(pos), 10, np.uint8)
+        ok = pos < len(self.u8)
+        out[ok] = self.u8[pos[ok]]
+        return out
+
+    def _kinds(self) -> np.ndarray:
+        f = self.first
+        c0, c1, c2 = self.byte(f), self.byte(f + 1), self.byte(f + 2)
+        sep1 = _is_space(c1) | (c1 == 10)
+        sep2 = _is_space(c2) | (c2 == 10)
+        k = np.full(len(f), _OTHER, np.int8)
+        k[(f >= self.ends) | (c0 == ord("#"))] = _SKIP
+        k[(c0 == ord("v")) & sep1] = _V
+        k[(c0 == ord("v")) & (c1 == ord("t")) & sep2] = _VT
+        k[(c0 == ord("v")) & (c1 == ord("n")) & sep2] = _VN
+        k[(c0 == ord("f")) & sep1] = _F
+        return k
+
+    def text(self, i: int) -> bytes:
+        return self.u8[self.starts[i]:self.ends[i]].tobytes()
+
+    def bodies(self, kind: int, sel: np.ndarray, skip: int):
+        """The bytes of the lines `sel` (all the lines of `kind`) with their
+        keyword (`skip` bytes) blanked, newline-separated, and the number of
+        tokens of each line. One boolean-mask copy of those lines' bytes."""
+        if not len(sel):
+            return np.zeros(0, np.uint8), np.zeros(0, np.int64)
+        if self.kind_of_byte is None:
+            self.kind_of_byte = np.repeat(self.kinds, np.diff(np.append(self.starts, len(self.u8))))
+        buf = self.u8[self.kind_of_byte == kind]
+        lens = np.diff(np.append(self.starts, len(self.u8)))[sel]
+        key = _exclusive(lens) + (self.first[sel] - self.starts[sel])
+        for j in range(skip):
+            buf[key + j] = 32
+        blank = _BLANK[buf]
+        start = ~blank
+        start[1:] &= blank[:-1]
+        del blank
+        tokpos = np.flatnonzero(start)
+        del start
+        self.newlines = np.flatnonzero(buf == 10)
+        ntok = np.bincount(np.searchsorted(self.newlines, tokpos), minlength=len(sel))[:len(sel)]
+        return buf, ntok
+
+
+def _split_blocks(data, size: int):
+    """Byte ranges of about `size` bytes, cut after a newline."""
+    n = len(data)
+    a = 0
+    while a < n:
+        b = min(a + size, n)
+        if b < n:
+            j = data.find(b"\n", b)
+            b = n if j < 0 else j + 1
+        yield a, b
+        a = b
+
+
+def _take(vals: np.ndarray, ntok: np.ndarray, width: int) -> np.ndarray:
+    """The first `width` values of each line (lines have ntok values)."""
+    if len(ntok) and np.all(ntok == width):
+        return vals.reshape(-1, width)
+    start = _exclusive(ntok)
+    return vals[start[:, None] + np.arange(width)]
+
+
+def _concat_and_free(parts: list) -> np.ndarray:
+    """np.concatenate(parts), emptying `parts` as it goes (peak: the result
+    plus one part, not twice the result)."""
+    out = np.empty((sum(len(x) for x in parts),) + parts[0].shape[1:],
+                   np.result_type(*parts))
+    k = 0
+    while parts:
+        x = parts.pop(0)
+        out[k:k + len(x)] = x
+        k += len(x)
+    return out
+
+
+def _has_continuations(data) -> bool:
+    """Whether a line ends with a backslash (scanned with numpy in blocks:
+    mmap.find is slow)."""
+    for a, b in _split_blocks(data, _BLOCK):
+        u8 = np.frombuffer(data, np.uint8, b - a, a)
+        k = np.flatnonzero(u8 == 92)
+        if len(k):
+            nxt = u8[np.minimum(k + 1, len(u8) - 1)]
+            nxt2 = u8[np.minimum(k + 2, len(u8) - 1)]
+            if np.any((nxt == 10) | ((nxt == 13) & (nxt2 == 10))):
+                return True
+    return False
+
+
+def read_obj(path, info: dict | None = None) -> dict:
+    """The whole OBJ file as one triangle mesh (see the module doc)."""
+    path = os.fspath(path)
+    data = _open(path)
+    try:
+        return _read(data, info)
+    except _Bad as e:
+        raise SceneError(e.message, SourceLoc(path, e.line, e.col if e.line else 0)) from None
+    finally:
+        _close(data)
+
+
+def _read(data, info: dict | None) -> dict:
+    if len(data) == 0:
+        data = b"\n"
+    if _has_continuations(data):
+        # line continuations: join them (rare; this copies the text once and
+        # shifts the line numbers of later errors)
+        data = re.sub(rb"\\\r?\n", b" ", bytes(data))
+    if data.find(b"\n") < 0 and data.find(b"\r") >= 0:  # classic Mac line ends
+        data = bytes(data).replace(b"\r", b"\n")
+    unused: dict[str, int] = {}
+    skipped = 0
+    P, T, N = [], [], []          # per block: value arrays
+    corner_chunks = []            # per block: (p, t, n) int64 arrays of corners, per-face counts
+    face_lines = []               # per block: line numbers of the faces (for errors)
+    counts = np.zeros(4, np.int64)  # elements defined so far, by kind (v, vt, vn)
+    events = []                   # (face number before which it applies, kind, name)
+    materials, groups, mtllibs = [], [], []
+    n_faces = 0
+    line0 = 1
+    for a, b in _split_blocks(data, _BLOCK):
+        u8 = np.frombuffer(data, np.uint8, b - a, a)
+        blk = _Block(u8, line0)
+        kinds = blk.kinds
+        lineno = line0 + np.arange(len(kinds))
+
+        def lines_of(sel, blk=blk, lineno=lineno):
+            return lambda: ((blk.text(i), int(lineno[i])) for i in sel)
+
+        # --- vertex data
+        for kind, skip, store, width, what in ((_V, 1, P, 3, "vertex"), (_VT, 2, T, 2, "texture coordinate"),
+                                               (_VN, 2, N, 3, "normal")):
+            sel = np.flatnonzero(kinds == kind)
+            if not len(sel):
+                continue
+            buf, ntok = blk.bodies(kind, sel, skip)
+            vals = _numbers(buf.tobytes(), np.float64, int(ntok.sum()), what, lines_of(sel))
+            lo = 1 if kind == _VT else 3
+            short = np.flatnonzero(ntok < lo)
+            if len(short):
+                i = sel[short[0]]
+                raise _Bad(f"bad {what}: {int(ntok[short[0]])} values, expected {lo}", int(lineno[i]), 1)
+            if kind == _VT and np.any(ntok == 1):
+                # 'vt u' alone: v = 0 (the OBJ specification's default)
+                start = _exclusive(ntok)
+                arr = np.zeros((len(sel), 2))
+                arr[:, 0] = vals[start]
+                two = ntok >= 2
+                arr[two, 1] = vals[start[two] + 1]
+            else:
+                arr = _take(vals, ntok, width)
+            extra = ntok > width
+            if kind == _V and extra.any():
+                unused["v w / vertex colours"] = unused.get("v w / vertex colours", 0) + int(extra.sum())
+            elif kind == _VT and extra.any():
+                unused["vt w"] = unused.get("vt w", 0) + int(extra.sum())
+            elif kind == _VN and extra.any():
+                i = sel[np.flatnonzero(extra)[0]]
+                raise _Bad("bad normal: more than 3 values", int(lineno[i]), 1)
+            store.append(arr)
+        # elements defined before each line, for relative indices
+        before = {k: counts[k] + _exclusive(kinds == k) for k in (_V, _VT, _VN)}
+        for k in (_V, _VT, _VN):
+            counts[k] += int(np.sum(kinds == k))
+
+        # --- statements other than v vt vn f, one at a time (they are few)
+        fsel = np.flatnonzero(kinds == _F)
+        faces_before_line = _exclusive(kinds == _F) + n_faces
+        for i in np.flatnonzero(kinds == _OTHER):
+            text = blk.text(i).decode("utf-8", "replace")
+            parts = text.split()
+            kw, rest = parts[0], " ".join(parts[1:])
+            at = int(faces_before_line[i])
+            if kw == "usemtl":
+                events.append((at, "m", rest))
+            elif kw == "g":
+                events.append((at, "g", rest.split()[0] if rest else "default"))
+            elif kw == "o":
+                events.append((at, "g", rest))
+            elif kw == "mtllib":
+                mtllibs.extend(parts[1:])
+            else:
+                unused[kw] = unused.get(kw, 0) + 1
+
+        # --- faces
+        if len(fsel):
+            p, t, nn, ncorner, flines = _faces(blk, fsel, lineno, {k: v[fsel] for k, v in before.items()})
+            short = ncorner < 3
+            if short.any():
+                skipped += int(short.sum())
+            corner_chunks.append((p, t, nn, ncorner))
+            face_lines.append(flines)
+            n_faces += len(fsel)
+        line0 += len(kinds)
+
+    positions = _concat_and_free(P) if P else np.zeros((0, 3))
+    uvs_all = _concat_and_free(T) if T else None
+    normals_all = _concat_and_free(N) if N else None
+    nv, nt, nn_ = (len(positions), 0 if uvs_all is None else len(uvs_all),
+                   0 if normals_all is None else len(normals_all))
+    if corner_chunks:
+        # one array at a time, each block's part freed as it is copied: the
+        # corners are never held twice
+        columns = [list(c) for c in zip(*corner_chunks)]
+        del corner_chunks
+        p, t, n, ncorner = (_concat_and_free(c) for c in columns)
+        flines = np.concatenate(face_lines)
+    else:
+        p = t = n = np.zeros(0, np.int64)
+        ncorner = flines = np.zeros(0, np.int64)
+    face_of_corner = None
+    for arr, count, what in ((p, nv, "vertex"), (t, nt, "texture coordinate"), (n, nn_, "normal")):
+        bad = (arr >= count) | (arr < -1) if what != "vertex" else (arr >= count) | (arr < 0)
+        if bad.any():
+            k = int(np.flatnonzero(bad)[0])
+            if face_of_corner is None:
+                face_of_corner = np.repeat(np.arange(len(ncorner)), ncorner)
+            plural = {"vertex": "vertices"}.get(what, what + "s") if count != 1 else what
+            raise _Bad(f"bad {what} index {int(arr[k]) + 1}: the file defines {count} {plural} "
+                       "(indices count from 1)",
+                       int(flines[face_of_corner[k]]), 1)
+
+    # --- triangulate: fan per face, faces with < 3 corners dropped. A mesh of
+    # triangles only (the usual case) needs no corner table: corner k of
+    # triangle i is corner 3i + k.
+    all_tri = bool(np.all(ncorner == 3))
+    if all_tri:
+        corners = tri_face = None
+        used = slice(None)
+    else:
+        ntri = np.maximum(ncorner - 2, 0)
+        tri_face = np.repeat(np.arange(len(ncorner)), ntri)
+        j = np.arange(len(tri_face)) - np.repeat(_exclusive(ntri), ntri)
+        c0 = _exclusive(ncorner)[tri_face]
+        corners = np.stack([c0, c0 + j + 1, c0 + j + 2], 1)  # (m, 3) corner numbers
+        del j, c0
+        used = np.zeros(len(p), bool)
+        used[corners.ravel()] = True
+
+    has_t = bool((t >= 0).any()) if len(t) else False
+    has_n = bool((n >= 0).any()) if len(n) else False
+    dropped = []
+    if has_t and (t[used] < 0).any():
+        dropped.append("uvs")  # some faces without: see the module doc
+        has_t = False
+    if has_n and (n[used] < 0).any():
+        dropped.append("normals")
+        has_n = False
+    aligned = ((not has_t or (nt == nv and np.array_equal(t, p)))
+               and (not has_n or (nn_ == nv and np.array_equal(n, p))))
+    if aligned:
+        vid = p
+        out_p = positions
+        out_t = uvs_all if has_t else None
+        out_n = normals_all if has_n else None
+    else:
+        # unique (p, t, n) triples in order of first use (over used corners)
+        order = None if all_tri else corners.ravel()  # None: every corner, in order
+        zeros = np.zeros(len(p) if all_tri else len(order), np.int32)
+        tt = (t if all_tri else t[order]) if has_t else zeros
+        nn = (n if all_tri else n[order]) if has_n else zeros
+        base_t, base_n = nt + 1, nn_ + 1
+        if nv * base_t * base_n < 2**62:
+            # one int64 key per corner (int64 first: the int32 indices would overflow)
+            key = (p if all_tri else p[order]).astype(np.int64)
+            key *= base_t
+            key += tt
+            key += 1
+            key *= base_n
+            key += nn
+            key += 1
+            del tt, nn
+            _, first, inv = np.unique(key, return_index=True, return_inverse=True)
+        else:
+            key = np.stack([(p if all_tri else p[order]).astype(np.int64), tt.astype(np.int64),
+                            nn.astype(np.int64)], 1)
+            _, first, inv = np.unique(key, axis=0, return_index=True, return_inverse=True)
+        del key
+        vdt = np.int32 if len(first) < 2**31 else np.int64
+        rank = np.empty(len(first), vdt)
+        by_first = np.argsort(first, kind="stable")
+        rank[by_first] = np.arange(len(first), dtype=vdt)
+        if all_tri:
+            new_of_corner = rank[inv.ravel()]
+            src = first[by_first]  # a corner of each new vertex, in new order
+        else:
+            new_of_corner = np.full(len(p), -1, vdt)
+            new_of_corner[order] = rank[inv.ravel()]
+            src = order[first[by_first]]
+        del inv
+        vid = new_of_corner
+        out_p = positions[p[src]]
+        out_t = uvs_all[t[src]] if has_t else None
+        out_n = normals_all[n[src]] if has_n else None
+    nvert = len(out_p)
+    idt = np.int32 if nvert <= 2**31 - 1 else np.int64
+    indices = (vid.reshape(-1, 3) if all_tri else vid[corners]).astype(idt, copy=False)
+    del corners
+
+    # --- materials and groups per triangle
+    face_mat = np.full(len(ncorner), -1, np.int32)
+    face_grp = np.full(len(ncorner), -1, np.int32)
+    names = {"m": {}, "g": {}}
+    lists = {"m": materials, "g": groups}
+    for kind, target in (("m", face_mat), ("g", face_grp)):
+        evs = [(at, name) for at, k, name in events if k == kind]
+        if not evs:
+            continue
+        ids = []
+        for _, name in evs:
+            if name not in names[kind]:
+                names[kind][name] = len(lists[kind])
+                lists[kind].append(name)
+            ids.append(names[kind][name])
+        at = np.array([e[0] for e in evs], np.int64)
+        k = np.searchsorted(at, np.arange(len(ncorner)), side="right") - 1
+        target[k >= 0] = np.array(ids, np.int32)[k[k >= 0]]
+    if info is not None:
+        info["unused"] = unused
+        info["skipped_faces"] = skipped
+        info["dropped"] = dropped
+    return {"positions": out_p, "indices": indices, "normals": out_n, "uvs": out_t, "face_ids": None,
+            "face_materials": face_mat if all_tri else face_mat[tri_face], "materials": materials,
+            "face_groups": face_grp if all_tri else face_grp[tri_face], "groups": groups, "mtllibs": mtllibs}
+
+
+# corner forms: p, p/t, p/t/n, p//n
+_FORMS = {(0, 0): (1, (0,)), (1, 0): (2, (0, 1)), (2, 0): (3, (0, 1, 2)), (2, 1): (2, (0, 2))}
+
+
+def _faces(blk: _Block, fsel, lineno, before):
+    """Corner indices of the face lines `fsel`: p, t, n (0-based, -1 absent;
+    int32 while the counts allow), corners per face, the faces' line numbers."""
+    buf, ntok = blk.bodies(_F, fsel, 1)
+    nl = blk.newlines
+    nf = len(fsel)
+    # per line: slashes and double slashes, to know each line's corner form
+    slash = buf == ord("/")
+    ns = np.bincount(np.searchsorted(nl, np.flatnonzero(slash)), minlength=nf)[:nf]
+    dbl = np.flatnonzero(slash[:-1] & slash[1:])
+    nd = np.bincount(np.searchsorted(nl, dbl), minlength=nf)[:nf] if len(dbl) else np.zeros(nf, np.int64)
+    nt1 = np.maximum(ntok, 1)
+    per, dper = ns // nt1, nd // nt1
+    uniform = (per * ntok == ns) & (dper * ntok == nd) & (per <= 2) & ((dper == 0) | (per == 2))
+    if not uniform.all():
+        i = int(np.flatnonzero(~uniform)[0])
+        raise _Bad("a face whose corners have different forms (e.g. 1/2 and 1//3) or more than 2 "
+                   "slashes; not supported", int(lineno[fsel[i]]), 1)
+    form = per * 2 + np.minimum(dper, 1)  # 0: p, 2: p/t, 4: p/t/n, 5: p//n
+    width = np.select([form == 0, form == 2, form == 4, form == 5], [1, 2, 3, 2])
+    buf[slash] = 32
+    del slash
+    vals = _numbers(buf.tobytes(), np.int64, int((ntok * width).sum()), "face index",
+                    lambda: ((blk.text(i), int(lineno[i])) for i in fsel))
+    del buf
+    ncorner = ntok.astype(np.int32)
+    total = int(ncorner.sum())
+    flines = lineno[fsel].astype(np.int32)
+    col = {0: None, 2: 1, 4: 1, 5: None}, {0: None, 2: None, 4: 2, 5: 1}  # uv, normal column by form
+    if nf and np.all(form == form[0]):
+        # one form for the whole block (the usual case): columns of a reshape
+        f0, w0 = int(form[0]), int(width[0])
+        v = vals.reshape(-1, w0)
+        p = v[:, 0]
+        t = v[:, col[0][f0]] if col[0][f0] is not None else np.zeros(total, np.int64)
+        n = v[:, col[1][f0]] if col[1][f0] is not None else np.zeros(total, np.int64)
+        has_t = np.full(total, col[0][f0] is not None)
+        has_n = np.full(total, col[1][f0] is not None)
+    else:
+        line_of_corner = np.repeat(np.arange(nf), ncorner)
+        f = form[line_of_corner]
+        cstart = _exclusive(width[line_of_corner])
+        p = vals[cstart]
+        t = np.zeros(total, np.int64)
+        n = np.zeros(total, np.int64)
+        for fm in (2, 4):
+            m = f == fm
+            t[m] = vals[cstart[m] + 1]
+        m = f == 4
+        n[m] = vals[cstart[m] + 2]
+        m = f == 5
+        n[m] = vals[cstart[m] + 1]
+        has_t = (f == 2) | (f == 4)
+        has_n = (f == 4) | (f == 5)
+
+    def line_of(k: int) -> int:
+        return int(flines[np.searchsorted(np.cumsum(ncorner), k, side="right")])
+
+    def resolve(a, present, defined, what):
+        """1-based (or negative, relative) indices -> 0-based; -1 where absent."""
+        bad0 = present & (a == 0)
+        if bad0.any():
+            k = int(np.flatnonzero(bad0)[0])
+            raise _Bad(f"bad {what} index 0 (OBJ indices count from 1)", line_of(k), 1)
+        out = a - 1
+        neg = present & (a < 0)
+        if neg.any():  # relative to the elements defined before the line
+            out[neg] = a[neg] + np.repeat(defined, ncorner)[neg]
+            before_first = neg & (out < 0)
+            if before_first.any():
+                k = int(np.flatnonzero(before_first)[0])
+                raise _Bad(f"bad {what} index {int(a[k])}: refers before the first {what}", line_of(k), 1)
+        out[~present] = -1
+        return out.astype(np.int32) if len(out) and -1 <= out.min() and out.max() < 2**31 - 1 else out
+
+    p = resolve(p, np.ones(total, bool), before[_V], "vertex")
+    t = resolve(t, has_t, before[_VT], "texture coordinate")
+    n = resolve(n, has_n, before[_VN], "normal")
+    return p, t, n, ncorner, flines
+
+
+def _compact(mesh: dict, tri: np.ndarray) -> dict:
+    """The triangles `tri` of `mesh` with only the vertices they use."""
+    idx = mesh["indices"][tri]
+    used, inv = np.unique(idx.ravel(), return_inverse=True)
+    out = {"positions": mesh["positions"][used], "indices": inv.reshape(-1, 3).astype(mesh["indices"].dtype),
+           "normals": None if mesh["normals"] is None else mesh["normals"][used],
+           "uvs": None if mesh["uvs"] is None else mesh["uvs"][used], "face_ids": None}
+    return out
+
+
+def read_obj_parts(path, info: dict | None = None) -> list[tuple[str | None, str | None, dict]]:
+    """The OBJ file split by (material, group), in order of first appearance;
+    each part a mesh dict (positions, indices, normals, uvs, face_ids)."""
+    mesh = read_obj(path, info)
+    key = (mesh["face_materials"].astype(np.int64) + 1) * (len(mesh["groups"]) + 1) + mesh["face_groups"] + 1
+    # triangles grouped by key with one stable sort (file order kept within a part)
+    order = np.argsort(key, kind="stable")
+    uniq, start = np.unique(key[order], return_index=True)
+    bounds = np.append(start, len(order))
+    parts = []
+    for j in np.argsort(order[start], kind="stable"):  # parts in order of first appearance
+        k = int(uniq[j])
+        mi, gi = k // (len(mesh["groups"]) + 1) - 1, k % (len(mesh["groups"]) + 1) - 1
+        tri = order[bounds[j]:bounds[j + 1]]
+        parts.append((mesh["materials"][mi] if mi >= 0 else None, mesh["groups"][gi] if gi >= 0 else None,
+                      _compact(mesh, tri)))
+    return parts

@@ -1,0 +1,993 @@
+"""LuxCore SDL reader: a .cfg (render settings naming a .scn) or a .scn, to
+the canonical Scene.
+
+Names and defaults are those of LuxCore's own parsers (src/slg/scene/
+parsecamera.cpp, parsematerials.cpp, parsetextures.cpp, parselights.cpp,
+parseobjects.cpp, parseshapes.cpp, parsevolumes.cpp; src/slg/film/
+filmproperties.cpp). Every property the lowering does not read is reported as
+`unused-parameter` with its location.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+
+import numpy as np
+
+from ...assets.ply import read_ply
+from ...diagnostics import Diagnostics, SceneError, SourceLoc
+from ...scene import lights as L
+from ...scene import materials as M
+from ...scene import media as V
+from ...scene import shapes as S
+from ...scene import textures as T
+from ...scene.scene import Scene
+from ...scene.spectra import RGB
+from . import props as P
+from . import semantics as sem
+
+FMT = ("luxcore",)
+
+
+def read_text(path: str) -> str:
+    try:
+        with open(path, "rb") as f:
+            data = f.read()
+    except OSError as e:
+        raise SceneError(f"cannot read '{path}': {e.strerror}") from None
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as e:
+        head = data[:e.start].decode("utf-8")
+        line = head.count("\n") + 1
+        col = len(head) - (head.rfind("\n") + 1) + 1
+        raise SceneError(f"file is not valid UTF-8 (byte 0x{data[e.start]:02x})",
+                         SourceLoc(path, line, col)) from None
+
+
+def _search_dirs(path: str) -> list[str]:
+    """Where LuxCore file names may be relative to: LuxCore opens them from
+    the folder it was started in, usually the root of a scene tree above
+    the .cfg (LuxCore's scenes say ``scenes/cornell/box.ply``). We try the
+    .cfg/.scn folder and each of its parents."""
+    d = os.path.dirname(os.path.abspath(path))
+    out = []
+    while True:
+        out.append(d)
+        parent = os.path.dirname(d)
+        if parent == d:
+            return out
+        d = parent
+
+
+class _Reader:
+    def __init__(self, path: str, diagnostics: Diagnostics):
+        self.path = os.path.abspath(path)
+        self.diags = diagnostics
+        self.props = P.Properties()
+        self.scene = Scene(source_format="luxcore")
+        self.dirs: list[str] = []
+        self.texture_props: dict[str, str] = {}  # fresnel textures by name -> type
+
+    # ---------------------------------------------------------------- files
+    def asset(self, name: str, loc: SourceLoc, what: str) -> str:
+        """A file the scene names, as a path relative to `Scene.base_dir`
+        when it lies below it (so that writers keep the layout), else absolute."""
+        path = os.path.abspath(self.resolve(name, loc, what))
+        rel = os.path.relpath(path, os.path.dirname(self.path))
+        return path if rel.startswith("..") else rel.replace(os.sep, "/")
+
+    def resolve(self, name: str, loc: SourceLoc, what: str) -> str:
+        if os.path.isabs(name):
+            if os.path.exists(name):
+                return name
+        else:
+            for d in self.dirs:
+                cand = os.path.join(d, name)
+                if os.path.exists(cand):
+                    return cand
+        raise SceneError(f"{what} not found: '{name}'", loc)
+
+    def load(self) -> Scene:
+        text = read_text(self.path)
+        self.dirs = _search_dirs(self.path)
+        P.parse(text, self.path, self.props)
+        self.scene.source_files.append(self.path)
+        scn = self.props.get("scene.file")
+        if scn is not None:
+            scn_path = self.resolve(scn.values[0], scn.value_loc(), "scene file")
+            self.scene.source_files.append(os.path.abspath(scn_path))
+            P.parse(read_text(scn_path), scn_path, self.props)
+            # names in the .scn are relative to the same root; add its folders too
+            for d in _search_dirs(scn_path):
+                if d not in self.dirs:
+                    self.dirs.append(d)
+        self.scene.base_dir = os.path.dirname(self.path)
+        self.lower()
+        self.props.report(self.diags)
+        self.scene.diagnostics = self.diags
+        return self.scene
+
+    # ---------------------------------------------------------------- values
+    def _num(self, p: P.Prop, i: int) -> float:
+        try:
+            return float(p.values[i])
+        except ValueError:
+            raise SceneError(f"property '{p.name}': expected a number, found '{p.values[i]}'",
+                             p.value_loc(i)) from None
+
+    def floats(self, name: str, n: int | None = None, default=None):
+        p = self.props.get(name)
+        if p is None:
+            return default
+        if n is not None and len(p.values) != n:
+            raise SceneError(f"property '{p.name}': expected {n} number(s), found {len(p.values)}", p.loc)
+        return [self._num(p, i) for i in range(len(p.values))]
+
+    def float(self, name: str, default: float) -> float:
+        v = self.floats(name, 1)
+        return default if v is None else v[0]
+
+    def int(self, name: str, default: int) -> int:
+        p = self.props.get(name)
+        if p is None:
+            return default
+        v = self._num(p, 0)
+        if v != int(v):
+            raise SceneError(f"property '{p.name}': expected an integer, found '{p.values[0]}'", p.value_loc())
+        return int(v)
+
+    def string(self, name: str, default: str | None) -> str | None:
+        p = self.props.get(name)
+        return default if p is None else " ".join(p.values)
+
+    def bool(self, name: str, default: bool) -> bool:
+        p = self.props.get(name)
+        if p is None:
+            return default
+        v = p.values[0].lower()
+        if v in ("1", "true"):
+            return True
+        if v in ("0", "false"):
+            return False
+        raise SceneError(f"property '{p.name}': expected a boolean (0/1/true/false), found '{p.values[0]}'",
+                         p.value_loc())
+
+    def colour(self, name: str, default):
+        """A colour property (1 or 3 numbers)."""
+        p = self.props.get(name)
+        if p is None:
+            return default
+        vals = [self._num(p, i) for i in range(len(p.values))]
+        return self._as_value(p, vals)
+
+    def _as_value(self, p: P.Prop, vals: list[float]):
+        if len(vals) == 1:
+            return vals[0]
+        if len(vals) == 3:
+            return RGB(*vals)
+        raise SceneError(f"property '{p.name}': expected 1 or 3 numbers, found {len(vals)}", p.loc)
+
+    def value(self, name: str, default):
+        """A texture-valued property: numbers (a constant) or a texture name."""
+        p = self.props.get(name)
+        if p is None:
+            return default
+        try:
+            vals = [float(v) for v in p.values]
+        except ValueError:
+            if len(p.values) != 1:
+                raise SceneError(f"property '{p.name}': expected numbers or one texture name", p.loc) from None
+            tex = p.values[0]
+            if tex not in self.tex_names:
+                raise SceneError(f"property '{p.name}': undefined texture '{tex}'", p.value_loc())
+            return T.TextureRef(tex)
+        return self._as_value(p, vals)
+
+    def matrix(self, name: str):
+        v = self.floats(name, 16)
+        if v is None:
+            return None
+        # luxrays Property::Get<Matrix4x4>: 16 numbers, column by column
+        return np.array(v, dtype=np.float64).reshape(4, 4).T.copy()
+
+    def vec3(self, name: str, default):
+        v = self.floats(name, 3)
+        return tuple(default) if v is None else tuple(v)
+
+    def loc(self, name: str) -> SourceLoc | None:
+        p = self.props.by_name.get(name)
+        return p.loc if p else None
+
+    def first_loc(self, prefix: str) -> SourceLoc | None:
+        props = self.props.with_prefix(prefix)
+        return props[0].loc if props else None
+
+    def approx(self, name: str, message: str) -> None:
+        self.diags.add("approximated", message, self.loc(name), "warning", FMT)
+
+    # ---------------------------------------------------------------- lowering
+    def lower(self) -> None:
+        self.tex_names = self.props.names("scene.textures.")
+        self.vol_names = self.props.names("scene.volumes.")
+        self.mat_names = self.props.names("scene.materials.")
+        self.lower_options()
+        self.lower_camera()
+        for n in self.vol_names:
+            self.lower_volume(n)
+        for n in self.tex_names:
+            self.lower_texture(n)
+        for n in self.mat_names:
+            self.lower_material(n)
+        self.shape_defs: dict[str, tuple] = {}
+        for n in self.props.names("scene.shapes."):
+            self.shape_defs[n] = self.lower_shape_def(n)
+        for n in self.props.names("scene.objects."):
+            self.lower_object(n)
+        for n in self.props.names("scene.lights."):
+            self.lower_light(n)
+        self.lower_legacy_lights()
+
+    def lower_options(self) -> None:
+        o = self.scene.options
+        o.film.width = self.int("film.width", 640)
+        o.film.height = self.int("film.height", 480)
+        o.film.filename = self.string("image.filename", None)
+        # the first RGB output of the pipeline is the image the scene asks for;
+        # other outputs (AOVs) are not part of the model and stay unused
+        for n in self.props.names("film.outputs."):
+            t = self.props.by_name.get(f"film.outputs.{n}.type")
+            if t is not None and t.values[0].upper() in ("RGB_IMAGEPIPELINE", "RGB_TONEMAPPED"):
+                t.used = True
+                self.int(f"film.outputs.{n}.index", 0)
+                fname = self.string(f"film.outputs.{n}.filename", None)
+                o.film.filename = o.film.filename or fname
+                break
+        # pixel filter (film.filter.*; the older names are filter.*)
+        ftype = (self.string("film.filter.type", None) or self.string("filter.type", "BLACKMANHARRIS")).upper()
+        width = self.float("film.filter.width", self.float("filter.width", 1.5))
+        xw = self.float("film.filter.xwidth", width)
+        yw = self.float("film.filter.ywidth", width)
+        kinds = {"BOX": "box", "GAUSSIAN": "gaussian", "MITCHELL": "mitchell", "MITCHELL_SS": "mitchell",
+                 "BLACKMANHARRIS": "gaussian", "NONE": "box"}
+        o.filter.kind = kinds.get(ftype, "gaussian")
+        o.filter.radius = (xw, yw)
+        if ftype == "BLACKMANHARRIS":
+            self.approx("film.filter.type", "LuxCore's default Blackman-Harris filter is approximated by a gaussian")
+        elif ftype not in kinds:
+            self.approx("film.filter.type", f"pixel filter '{ftype}' is approximated by a gaussian")
+        if ftype == "GAUSSIAN":
+            alpha = self.float("film.filter.gaussian.alpha", 2.0)
+            o.filter.sigma = 1.0 / math.sqrt(2.0 * alpha)
+        # sampler and halt condition
+        stype = (self.string("sampler.type", "SOBOL") or "SOBOL").upper()
+        o.sampler.kind = {"SOBOL": "sobol", "RANDOM": "independent", "METROPOLIS": "independent",
+                          "TILEPATHSAMPLER": "sobol"}.get(stype, "sobol")
+        if stype == "METROPOLIS":
+            self.approx("sampler.type", "the METROPOLIS sampler becomes an independent sampler")
+        spp = self.int("batch.haltspp", 0)
+        o.sampler.spp = spp if spp > 0 else 16
+        o.params["luxcore:batch.halttime"] = self.float("batch.halttime", 0.0)
+        seed = self.int("renderengine.seed", 0)
+        o.sampler.seed = seed or None
+        # engine and depth
+        engine = (self.string("renderengine.type", "PATHCPU") or "PATHCPU").upper()
+        o.integrator.kind = {"PATHCPU": "volpath", "PATHOCL": "volpath", "TILEPATHCPU": "volpath",
+                             "TILEPATHOCL": "volpath", "RTPATHCPU": "volpath", "RTPATHOCL": "volpath",
+                             "BIDIRCPU": "bdpt", "BIDIRVMCPU": "bdpt", "LIGHTCPU": "lightpath"}.get(engine, "volpath")
+        if engine not in ("PATHCPU", "PATHOCL", "TILEPATHCPU", "TILEPATHOCL", "RTPATHCPU", "RTPATHOCL",
+                          "BIDIRCPU", "LIGHTCPU"):
+            self.approx("renderengine.type", f"render engine {engine} becomes a path tracer")
+        # path.pathdepth.* (path.maxdepth is the older name of all four) count
+        # path vertices after the camera, as Mitsuba's max_depth does: pbrt's
+        # bounces plus one. Measured with pyluxcore 2.11 on LuxCore's cornell:
+        # depth 5 renders as Mitsuba 3 max_depth 5 (mean 0.248 vs 0.253; depth
+        # 4: 0.222), and depths 1 and 2 both give direct lighting only.
+        legacy = self.int("path.maxdepth", -1)  # the old name sets all four limits (pathtracer.cpp)
+        total = self.int("path.pathdepth.total", legacy if legacy >= 0 else 6)
+        subs = {key: self.int(key, legacy if legacy >= 0 else default)
+                for key, default in (("path.pathdepth.diffuse", 4), ("path.pathdepth.glossy", 4),
+                                     ("path.pathdepth.specular", 6))}
+        # one canonical depth: the total, capped by the diffuse limit (LuxCore's
+        # defaults stop diffuse paths at 4 bounces, which matters most)
+        depth = min(total, subs["path.pathdepth.diffuse"])
+        o.integrator.max_depth = max(1, depth - 1)
+        if any(v != depth for v in subs.values()) or total != depth:
+            self.diags.add("approximated", f"LuxCore's path depths (total {total}, " + ", ".join(
+                f"{k.split('.')[-1]} {v}" for k, v in subs.items()) + f") become one maximum depth of {max(1, depth - 1)} bounces",
+                self.loc("path.pathdepth.total") or self.loc("path.maxdepth"), "warning", FMT)
+        for key in ("path.russianroulette.depth", "path.russianroulette.cap",
+                    "path.clamping.variance.maxvalue"):
+            p = self.props.get(key)
+            if p is not None:
+                o.params["luxcore:" + key] = " ".join(p.values)
+        self.lower_pipeline()
+
+    def lower_pipeline(self) -> None:
+        """The first image pipeline's linear scale is the film exposure; a
+        gamma or a display tone map is not part of the scene's radiometry."""
+        film = self.scene.options.film
+        for prefix in ("film.imagepipelines.0.", "film.imagepipeline."):
+            steps = self.props.names(prefix)
+            if not steps:
+                continue
+            for step in steps:
+                kind = (self.string(f"{prefix}{step}.type", "") or "").upper()
+                if kind == "TONEMAP_LINEAR":
+                    film.exposure *= self.float(f"{prefix}{step}.scale", 1.0)
+                elif kind == "GAMMA_CORRECTION":
+                    self.float(f"{prefix}{step}.value", 2.2)
+                    self.diags.add("dropped", "the image pipeline's gamma correction is display encoding, "
+                                   "not part of the scene", self.loc(f"{prefix}{step}.type"), "note", FMT)
+                else:
+                    self.diags.add("dropped", f"image pipeline step {kind} is not kept",
+                                   self.loc(f"{prefix}{step}.type"), "warning", FMT)
+            break
+
+    def lower_camera(self) -> None:
+        cam = self.scene.options.camera
+        ctype = (self.string("scene.camera.type", "perspective") or "perspective").lower()
+        if ctype not in ("perspective", "orthographic", "environment"):
+            raise SceneError(f"unknown camera type '{ctype}'", self.loc("scene.camera.type"))
+        cam.projection = {"environment": "spherical"}.get(ctype, ctype)
+        legacy = self.floats("scene.camera.lookat", 6)
+        if legacy is not None:
+            orig, target = tuple(legacy[:3]), tuple(legacy[3:])
+        else:
+            orig = self.vec3("scene.camera.lookat.orig", (0.0, 10.0, 0.0))
+            target = self.vec3("scene.camera.lookat.target", (0.0, 0.0, 0.0))
+        up = self.vec3("scene.camera.up", (0.0, 0.0, 1.0))
+        d = np.subtract(target, orig).astype(np.float64)
+        if np.linalg.norm(d) == 0:
+            raise SceneError("camera lookat: the target is the origin", self.loc("scene.camera.lookat.orig")
+                             or self.loc("scene.camera.lookat"))
+        d /= np.linalg.norm(d)
+        # LuxCore's right is cross(dir, up) and it is image right with the
+        # default screen window (luxrays transform.cpp LookAt,
+        # slg/cameras/perspective.cpp); pbrt's right is cross(up, dir).
+        lux_right = np.cross(d, up)
+        if np.linalg.norm(lux_right) == 0:
+            raise SceneError("camera up is parallel to the view direction", self.loc("scene.camera.up"))
+        lux_right /= np.linalg.norm(lux_right)
+        true_up = np.cross(lux_right, d)
+        window = self.floats("scene.camera.screenwindow", 4)
+        right = lux_right
+        w, h = self.scene.options.film.width, self.scene.options.film.height
+        if window is not None:
+            x0, x1, y0, y1 = window
+            if x0 > x1:  # a mirrored window: image right is LuxCore's left
+                right = -lux_right
+                x0, x1 = -x0, -x1
+            if y0 > y1:
+                true_up = -true_up
+                y0, y1 = -y0, -y1
+            ratio = w / h
+            default = (-ratio, ratio, -1.0, 1.0) if ratio >= 1 else (-1.0, 1.0, -1 / ratio, 1 / ratio)
+            cam.screen_window = None if np.allclose((x0, x1, y0, y1), default) else (x0, x1, y0, y1)
+            # with an explicit window the fov spans screen coordinates -1..1,
+            # which the pbrt-style window puts on the shorter axis
+            cam.fov_axis = "smaller"
+        else:
+            # LuxCore's default window is +-1 along the LONGER axis and its
+            # fieldofview applies there (rendered, FORMAT-FACTS "Camera")
+            cam.fov_axis = "larger"
+        m = np.eye(4)
+        m[:3, 0], m[:3, 1], m[:3, 2], m[:3, 3] = right, true_up, d, orig
+        cam.transform = m
+        cam.fov = self.float("scene.camera.fieldofview", 45.0)
+        cam.lens_radius = self.float("scene.camera.lensradius", 0.0)
+        cam.focus_distance = self.float("scene.camera.focaldistance", 10.0)
+        autofocus = self.bool("scene.camera.autofocus.enable", False)
+        if autofocus:
+            self.approx("scene.camera.autofocus.enable", "camera autofocus is not kept")
+        near = self.floats("scene.camera.cliphither", 1)
+        far = self.floats("scene.camera.clipyon", 1)
+        cam.near_clip = None if near is None else near[0]
+        cam.far_clip = None if far is None else far[0]
+        cam.shutter_open = self.float("scene.camera.shutteropen", 0.0)
+        cam.shutter_close = self.float("scene.camera.shutterclose", 1.0)
+        vol = self.string("scene.camera.volume", None)
+        default_vol = self.string("scene.world.volume.default", None)
+        self.world_volume = default_vol
+        for name, key in ((vol, "scene.camera.volume"), (default_vol, "scene.world.volume.default")):
+            if name is not None and name not in self.vol_names:
+                raise SceneError(f"undefined volume '{name}'", self.loc(key))
+        cam.medium = vol or default_vol
+
+    # ---------------------------------------------------------------- volumes
+    def lower_volume(self, name: str) -> None:
+        pre = f"scene.volumes.{name}."
+        vtype = self.string(pre + "type", "homogeneous")
+        self.volume_ior = getattr(self, "volume_ior", {})
+        ior = self.props.get(pre + "ior")
+        if ior is not None:
+            self.volume_ior[name] = self._num(ior, 0)
+        absorption = self.colour(pre + "absorption", 0.0)
+        if vtype == "clear":
+            med = V.HomogeneousMedium(name=name, sigma_a=absorption, sigma_s=0.0)
+        elif vtype == "homogeneous":
+            scattering = self.colour(pre + "scattering", 0.0)
+            g = self.colour(pre + "asymmetry", 0.0)
+            if isinstance(g, RGB):
+                if not (g.r == g.g == g.b):
+                    self.approx(pre + "asymmetry", f"volume '{name}': a per-channel asymmetry becomes its mean")
+                g = (g.r + g.g + g.b) / 3
+            med = V.HomogeneousMedium(name=name, sigma_a=absorption, sigma_s=scattering, g=float(g))
+            self.bool(pre + "multiscattering", False)
+        else:
+            med = V.UnknownMedium(name=name, type=vtype, source_format="luxcore",
+                                  params={p.name[len(pre):]: p.values for p in self.props.with_prefix(pre)})
+            self.diags.add("unknown-type", f"volume type '{vtype}' is kept as unknown", self.loc(pre + "type"),
+                           "warning", FMT)
+            for p in self.props.with_prefix(pre):
+                p.used = True
+        emission = self.colour(pre + "emission", 0.0)
+        med.emission = emission
+        med.emission_scale = 1.0
+        self.scene.media[name] = med
+
+    # ---------------------------------------------------------------- textures
+    def mapping(self, pre: str) -> T.UVMapping:
+        mtype = self.string(pre + "mapping.type", "uvmapping2d")
+        m = T.UVMapping()
+        if mtype == "uvmapping2d":
+            su, sv = self.floats(pre + "mapping.uvscale", 2, [1.0, 1.0])
+            du, dv = self.floats(pre + "mapping.uvdelta", 2, [0.0, 0.0])
+            rot = self.float(pre + "mapping.rotation", 0.0)
+            if rot:
+                self.approx(pre + "mapping.rotation", "a uv mapping rotation is not kept")
+            m.su, m.sv, m.du = su, sv, du
+            m.dv = sem.flip_v_offset(sv, dv)
+            uvindex = self.int(pre + "mapping.uvindex", 0)
+            if uvindex:
+                self.approx(pre + "mapping.uvindex", f"uv set {uvindex} becomes the first uv set")
+        elif mtype in ("globalmapping3d", "localmapping3d"):
+            m.kind = "planar"
+            m.transform = self.matrix(pre + "mapping.transformation")
+            self.approx(pre + "mapping.type", f"3D mapping '{mtype}' is kept as a planar mapping")
+        else:
+            self.approx(pre + "mapping.type", f"texture mapping '{mtype}' is kept as uv mapping")
+        return m
+
+    def lower_texture(self, name: str) -> None:
+        pre = f"scene.textures.{name}."
+        ttype = self.string(pre + "type", "imagemap")  # parsetextures.cpp: imagemap is the default
+        tex: T.Texture
+        if ttype == "imagemap":
+            fp = self.props.get(pre + "file")
+            if fp is None:
+                raise SceneError(f"texture '{name}': imagemap without 'file'", self.loc(pre + "type"))
+            path = self.asset(fp.values[0], fp.value_loc(), "image file")
+            gamma = self.float(pre + "gamma", sem.LUXCORE_IMAGE_GAMMA)
+            channel = self.string(pre + "channel", "default")
+            wrap = self.string(pre + "wrap", "repeat")
+            tex = T.ImageTexture(name=name, filename=path, encoding=sem.encoding_of_gamma(gamma),
+                                 mapping=self.mapping(pre), scale=self.float(pre + "gain", 1.0),
+                                 wrap={"repeat": "repeat", "black": "black", "white": "black",
+                                       "clamp": "clamp"}.get(wrap, "repeat"),
+                                 channel=None if channel == "default" else channel)
+            if wrap == "white":
+                self.approx(pre + "wrap", "wrap 'white' becomes 'black'")
+            filt = self.string(pre + "filter", "linear")
+            tex.filter = {"nearest": "point", "linear": "bilinear"}.get(filt, "bilinear")
+            tex.kind = "float" if channel not in ("default", "rgb") else "spectrum"
+            self.string(pre + "storage", "auto")
+        elif ttype in ("constfloat1", "constfloat3"):
+            tex = T.ConstantTexture(name=name, value=self.colour(pre + "value", 1.0),
+                                    kind="float" if ttype == "constfloat1" else "spectrum")
+        elif ttype == "scale":
+            tex = T.ScaleTexture(name=name, tex=self.value(pre + "texture1", 1.0),
+                                 scale=self.value(pre + "texture2", 1.0))
+        elif ttype == "mix":
+            tex = T.MixTexture(name=name, tex1=self.value(pre + "texture1", 0.0),
+                               tex2=self.value(pre + "texture2", 1.0), amount=self.value(pre + "amount", 0.5))
+        elif ttype in ("checkerboard2d", "checkerboard3d"):
+            tex = T.CheckerboardTexture(name=name, tex1=self.value(pre + "texture1", 1.0),
+                                        tex2=self.value(pre + "texture2", 0.0), mapping=self.mapping(pre),
+                                        dimension=2 if ttype == "checkerboard2d" else 3)
+        else:
+            # procedural and fresnel textures are kept by name, in LuxCore's vocabulary
+            params = {}
+            for p in self.props.with_prefix(pre):
+                key = p.name[len(pre):]
+                if key == "type":
+                    continue
+                p.used = True
+                params[key] = p.values
+            tex = T.ProceduralTexture(name=name, type=ttype, source_format="luxcore", params=params)
+            if not ttype.startswith("fresnel"):
+                self.diags.add("unknown-type", f"texture '{name}': procedural '{ttype}' is kept by name",
+                               self.loc(pre + "type"), "note", FMT)
+        self.scene.textures[name] = tex
+
+    # ---------------------------------------------------------------- materials
+    def roughness(self, pre: str, default: float = 0.1) -> M.Roughness:
+        u = self.value(pre + "uroughness", default)
+        v = self.value(pre + "vroughness", u)
+        if isinstance(u, float):
+            u = sem.alpha_from_lux_roughness(u)
+        if isinstance(v, float):
+            v = sem.alpha_from_lux_roughness(v)
+        return M.Roughness(u, v, "ggx")
+
+    def ior(self, pre: str, name: str, inside_default: float):
+        """interior/exterior IOR (iorinside/ioroutside are the deprecated names);
+        a glass without one takes the ior of its interior volume (LuxCore
+        glass.cpp: the volume IOR is used when the texture is not given)."""
+        inner = self.value(pre + "interiorior", None)
+        if inner is None:
+            inner = self.value(pre + "iorinside", None)
+        if inner is None:
+            vol = self.string(pre + "volume.interior", None)
+            inner = getattr(self, "volume_ior", {}).get(vol, inside_default)
+        outer = self.value(pre + "exteriorior", None)
+        if outer is None:
+            outer = self.value(pre + "ioroutside", 1.0)
+        if isinstance(inner, float) and isinstance(outer, float):
+            return inner / outer if outer else inner
+        if outer != 1.0:
+            self.approx(pre + "exteriorior", f"material '{name}': a textured exterior IOR is dropped")
+        return inner
+
+    def lower_material(self, name: str) -> None:
+        pre = f"scene.materials.{name}."
+        mtype = self.string(pre + "type", "matte")
+        mat: M.Material
+        for ref in ("material1", "material2", "frontmaterial", "backmaterial", "base"):
+            ref_name = self.props.by_name.get(pre + ref)
+            if ref_name is not None and ref_name.values[0] not in self.mat_names:
+                raise SceneError(f"material '{name}': undefined material '{ref_name.values[0]}'",
+                                 ref_name.value_loc())
+        if mtype == "matte":
+            mat = M.Diffuse(reflectance=self.value(pre + "kd", RGB(0.75, 0.75, 0.75)))
+        elif mtype == "roughmatte":
+            mat = M.Diffuse(reflectance=self.value(pre + "kd", RGB(0.75, 0.75, 0.75)),
+                            sigma=self.value(pre + "sigma", 0.0))
+        elif mtype == "mirror":
+            mat = M.Conductor(reflectance=self.value(pre + "kr", 1.0))
+        elif mtype in ("glass", "archglass", "roughglass"):
+            inside = 1.0 if mtype == "archglass" else 1.5  # archglass interiorior default 1 (parsematerials.cpp)
+            mat = M.Dielectric(eta=self.ior(pre, name, inside), reflectance=self.value(pre + "kr", 1.0),
+                               transmittance=self.value(pre + "kt", 1.0), thin=(mtype == "archglass"))
+            if mtype == "roughglass":
+                mat.roughness = self.roughness(pre)
+            for key in ("cauchyb", "filmthickness", "filmior"):
+                if self.props.get(pre + key) is not None:
+                    self.approx(pre + key, f"material '{name}': {key} (dispersion / thin film) is not kept")
+        elif mtype == "glossy2":
+            mat = self.glossy(pre, name)
+        elif mtype == "metal2":
+            mat = self.metal2(pre, name)
+        elif mtype == "mix":
+            mat = M.Mix(materials=(self.string(pre + "material1", "mat1"), self.string(pre + "material2", "mat2")),
+                        amount=self.value(pre + "amount", 0.5))  # amount weights material2, as canonical
+        elif mtype == "null":
+            mat = M.Interface()
+        elif mtype in ("mattetranslucent", "roughmattetranslucent"):
+            mat = M.DiffuseTransmission(reflectance=self.value(pre + "kr", 0.5),
+                                        transmittance=self.value(pre + "kt", 0.5))
+            if mtype == "roughmattetranslucent" and self.value(pre + "sigma", 0.0) != 0.0:
+                self.approx(pre + "sigma", f"material '{name}': Oren-Nayar sigma of a translucent is dropped")
+        elif mtype == "twosided":
+            mat = M.TwoSided(front=self.string(pre + "frontmaterial", "front"),
+                             back=self.string(pre + "backmaterial", "back"))
+        elif mtype == "disney":
+            mat = M.Principled(base_color=self.value(pre + "basecolor", 0.5),
+                               metallic=self.value(pre + "metallic", 0.0),
+                               roughness=self.value(pre + "roughness", 0.0),
+                               specular=self.value(pre + "specular", 0.0),
+                               specular_tint=self.value(pre + "speculartint", 0.0),
+                               clearcoat=self.value(pre + "clearcoat", 0.0),
+                               clearcoat_gloss=self.value(pre + "clearcoatgloss", 0.0),
+                               anisotropic=self.value(pre + "anisotropic", 0.0),
+                               sheen=self.value(pre + "sheen", 0.0),
+                               sheen_tint=self.value(pre + "sheentint", 0.0))
+            if self.value(pre + "subsurface", 0.0) != 0.0:
+                self.approx(pre + "subsurface", f"material '{name}': disney subsurface is dropped")
+        else:
+            # glossytranslucent, glossycoating, carpaint, velvet, cloth, ...: kept in LuxCore's vocabulary
+            params = {}
+            for p in self.props.with_prefix(pre):
+                key = p.name[len(pre):]
+                if key == "type" or key.startswith(("emission", "volume.", "bumptex", "normaltex", "id")):
+                    continue
+                p.used = True
+                params[key] = p.values
+            mat = M.Unknown(type=mtype, source_format="luxcore", params=params)
+            self.diags.add("unknown-type", f"material '{name}': type '{mtype}' is kept in LuxCore's vocabulary",
+                           self.loc(pre + "type"), "warning", FMT)
+        mat.name = name
+        bump = self.value(pre + "bumptex", None)
+        if bump is not None:
+            mat.bump = bump
+        normal = self.props.get(pre + "normaltex")
+        if normal is not None:
+            tex = self.scene.textures.get(normal.values[0])
+            if isinstance(tex, T.ImageTexture):
+                mat.normal_map = tex.filename
+            else:
+                raise SceneError(f"material '{name}': normaltex must name an imagemap texture", normal.value_loc())
+            scale = self.float(pre + "normaltex.scale", 1.0)
+            if scale != 1.0:
+                self.approx(pre + "normaltex.scale", f"material '{name}': the normal map scale is dropped")
+        if self.float(pre + "bumpsamplingdistance", 0.001) != 0.001:
+            self.approx(pre + "bumpsamplingdistance", f"material '{name}': the bump sampling distance is not kept")
+        self.scene.materials[name] = mat
+        self.lower_material_extras(pre, name)
+
+    def glossy(self, pre: str, name: str) -> M.CoatedDiffuse:
+        kd = self.value(pre + "kd", 0.5)
+        ks = self.value(pre + "ks", 0.5)
+        index = self.value(pre + "index", 0.0)
+        mat = M.CoatedDiffuse(diffuse=kd, roughness=self.roughness(pre), model="ashikhmin-shirley",
+                              thickness=0.0)
+        if isinstance(index, RGB):
+            index = (index.r + index.g + index.b) / 3
+        if isinstance(index, float) and index > 0:
+            mat.eta, mat.specular = index, 1.0  # glossy2.cpp: index > 0 replaces ks by a Fresnel term
+        elif isinstance(ks, (float, RGB)):
+            mat.eta, mat.specular = sem.coat_from_ks(ks)
+        else:
+            mat.eta, mat.specular = 1.5, ks
+            self.approx(pre + "ks", f"material '{name}': a textured ks becomes a specular scale over eta 1.5")
+        ka = self.value(pre + "ka", 0.0)
+        d = self.value(pre + "d", 0.0)
+        if d != 0.0 and ka != 0.0:
+            mat.albedo, mat.thickness = ka, d
+            self.approx(pre + "ka", f"material '{name}': the coat absorption ka/d is kept as a layer albedo")
+        if self.bool(pre + "multibounce", False):
+            self.approx(pre + "multibounce", f"material '{name}': multibounce is not kept")
+        if self.bool(pre + "doublesided", False):
+            self.approx(pre + "doublesided", f"material '{name}': doublesided is not kept")
+        return mat
+
+    def metal2(self, pre: str, name: str) -> M.Material:
+        rough = self.roughness(pre)
+        preset = self.string(pre + "preset", None) or self.string(pre + "name", None)
+        if preset is not None:
+            return self._preset_metal(preset, rough, pre + "preset", name)
+        fres = self.props.get(pre + "fresnel")
+        if fres is not None:
+            tex = self.scene.textures.get(fres.values[0])
+            if not isinstance(tex, T.ProceduralTexture) or not tex.type.startswith("fresnel"):
+                raise SceneError(f"material '{name}': fresnel must name a fresnel texture", fres.value_loc())
+            return self._fresnel_metal(tex, rough, fres, name)
+        n = self.value(pre + "n", RGB(0.5, 0.5, 0.5))
+        k = self.value(pre + "k", RGB(0.5, 0.5, 0.5))
+        return M.Conductor(eta=n, k=k, roughness=rough)
+
+    def _preset_metal(self, preset: str, rough, key: str, name: str) -> M.Material:
+        spectra = sem.metal_preset_spectra(preset)
+        if spectra is None:
+            self.diags.add("unknown-type", f"material '{name}': metal preset '{preset}' has no pbrt-v4 "
+                           "spectrum; kept as unknown", self.loc(key), "warning", FMT)
+            return M.Unknown(type="metal2", source_format="luxcore", params={"preset": [preset]})
+        return M.Conductor(eta=spectra[0], k=spectra[1], roughness=rough)
+
+    def _fresnel_metal(self, tex: T.ProceduralTexture, rough, prop: P.Prop, name: str) -> M.Material:
+        def col(key, default):
+            v = tex.params.get(key)
+            if v is None:
+                return default
+            try:
+                nums = [float(x) for x in v]
+            except ValueError:
+                return T.TextureRef(v[0]) if v[0] in self.tex_names else default
+            return RGB(*nums) if len(nums) == 3 else nums[0]
+        if tex.type == "fresnelcolor":
+            return M.Conductor(reflectance=col("kr", RGB(0.5, 0.5, 0.5)), roughness=rough)
+        if tex.type == "fresnelconst":
+            return M.Conductor(eta=col("n", RGB(0.5, 0.5, 0.5)), k=col("k", RGB(0.5, 0.5, 0.5)), roughness=rough)
+        if tex.type == "fresnelpreset":
+            return self._preset_metal(" ".join(tex.params.get("name", ["aluminium"])), rough, prop.name, name)
+        self.diags.add("unknown-type", f"material '{name}': fresnel texture '{tex.type}' is kept as unknown",
+                       prop.loc, "warning", FMT)
+        return M.Unknown(type="metal2", source_format="luxcore", params={"fresnel": [tex.name]})
+
+    def lower_material_extras(self, pre: str, name: str) -> None:
+        """Emission, volumes, transparency: what belongs to the shapes that use the material."""
+        self.mat_extras = getattr(self, "mat_extras", {})
+        extras = {}
+        emission = self.value(pre + "emission", None)
+        if emission is not None:
+            gain = self.colour(pre + "emission.gain", 1.0)
+            power = self.float(pre + "emission.power", 0.0)
+            eff = self.float(pre + "emission.efficiency", self.float(pre + "emission.efficency", 0.0))
+            norm = self.bool(pre + "emission.normalizebycolor", True)
+            if not norm and sem.emission_power(power, eff):
+                self.approx(pre + "emission.normalizebycolor", f"material '{name}': power without colour "
+                            "normalisation is normalised by luminance")
+            radiance = emission
+            if gain != 1.0:
+                radiance = _mul(emission, gain)
+                if radiance is None:
+                    radiance = emission
+                    self.approx(pre + "emission.gain", f"material '{name}': the gain of a textured emission is dropped")
+            theta = self.float(pre + "emission.theta", 90.0)
+            if theta < 90.0:
+                self.approx(pre + "emission.theta", f"material '{name}': emission spread {theta} deg is not kept")
+            self.int(pre + "emission.id", 0)
+            self.float(pre + "emission.importance", 1.0)
+            if self.props.get(pre + "emission.mapfile") or self.props.get(pre + "emission.iesfile"):
+                self.approx(pre + "emission.mapfile", f"material '{name}': emission maps / IES files are dropped")
+            extras["emission"] = L.AreaEmission(radiance=radiance, power=sem.emission_power(power, eff))
+        inside = self.string(pre + "volume.interior", None)
+        outside = self.string(pre + "volume.exterior", None)
+        for vol, key in ((inside, "volume.interior"), (outside, "volume.exterior")):
+            if vol is not None and vol not in self.vol_names:
+                raise SceneError(f"material '{name}': undefined volume '{vol}'", self.props.by_name[pre + key].value_loc())
+        if inside or outside or self.world_volume:
+            extras["media"] = S.MediumInterface(inside=inside or self.world_volume,
+                                                outside=outside or self.world_volume)
+        alpha = self.value(pre + "transparency", None)
+        if alpha is not None:
+            extras["alpha"] = alpha
+        for key in ("transparency.front", "transparency.back", "transparency.shadow"):
+            if self.props.get(pre + key) is not None:
+                self.approx(pre + key, f"material '{name}': {key} is not kept")
+        self.mat_extras[name] = extras
+
+    # ---------------------------------------------------------------- shapes
+    def mesh_from_ply(self, prop: P.Prop) -> S.MeshData:
+        path = self.resolve(prop.values[0], prop.value_loc(), "mesh file")
+
+        def load():
+            info: dict = {}
+            arrays = read_ply(path, info)
+            if arrays.get("uvs") is not None:
+                uv = np.array(arrays["uvs"], dtype=np.float64)
+                uv[:, 1] = 1.0 - uv[:, 1]  # LuxCore v = 0 is the top row (semantics.flip_v_offset)
+                arrays["uvs"] = uv
+            return arrays
+        # not "ply": the file's uvs are in LuxCore's v convention, so a writer
+        # must not copy the file as it is
+        return S.MeshData(loader=load, source_file=path, source_format="luxcore-ply")
+
+    def inline_mesh(self, pre: str, what: str) -> S.MeshData:
+        vp = self.props.get(pre + "vertices")
+        fp = self.props.get(pre + "faces")
+        if vp is None or fp is None:
+            where = self.loc(pre + "type") or (vp or fp).loc if (vp or fp) else self.first_loc(pre)
+            raise SceneError(f"{what}: a mesh needs 'ply' or 'vertices' and 'faces'", where)
+        pos = np.array([self._num(vp, i) for i in range(len(vp.values))])
+        if pos.size % 3:
+            raise SceneError(f"property '{vp.name}': {pos.size} values is not a multiple of 3", vp.loc)
+        idx = np.array([self._num(fp, i) for i in range(len(fp.values))])
+        if idx.size % 3:
+            raise SceneError(f"property '{fp.name}': {idx.size} values is not a multiple of 3", fp.loc)
+        idx = idx.astype(np.int64)
+        n = pos.size // 3
+        if idx.size and (idx.min() < 0 or idx.max() >= n):
+            raise SceneError(f"{what}: index {int(idx.max() if idx.max() >= n else idx.min())} out of range for "
+                             f"{n} vertices", fp.loc)
+        uvs = self.floats(pre + "uvs")
+        normals = self.floats(pre + "normals")
+        uv = None
+        if uvs is not None:
+            uv = np.array(uvs, dtype=np.float64).reshape(-1, 2)
+            uv[:, 1] = 1.0 - uv[:, 1]
+        return S.MeshData(pos.reshape(-1, 3), idx.reshape(-1, 3),
+                          None if normals is None else np.array(normals).reshape(-1, 3), uv)
+
+    def lower_shape_def(self, name: str):
+        pre = f"scene.shapes.{name}."
+        stype = self.string(pre + "type", "mesh")
+        ply = self.props.get(pre + "ply")
+        if stype in ("mesh", "inlinedmesh"):
+            mesh = self.mesh_from_ply(ply) if ply is not None else self.inline_mesh(pre, f"shape '{name}'")
+            return mesh, self.matrix(pre + "transformation")
+        for p in self.props.with_prefix(pre):
+            p.used = True
+        self.diags.add("unsupported", f"shape '{name}': type '{stype}' is not supported; the objects that "
+                       "use it are dropped", self.loc(pre + "type"), "warning", FMT)
+        return None
+
+    def lower_object(self, name: str) -> None:
+        pre = f"scene.objects.{name}."
+        shape_p = self.props.get(pre + "shape")
+        ply = self.props.get(pre + "ply")
+        if shape_p is not None:
+            ref = shape_p.values[0]
+            if ref not in self.shape_defs:
+                raise SceneError(f"object '{name}': undefined shape '{ref}'", shape_p.value_loc())
+            d = self.shape_defs[ref]
+            if d is None:
+                return
+            mesh, shape_m = d
+        elif ply is not None:
+            mesh, shape_m = self.mesh_from_ply(ply), None
+        else:
+            mesh, shape_m = self.inline_mesh(pre, f"object '{name}'"), None
+        mat_p = self.props.get(pre + "material")
+        if mat_p is None:
+            raise SceneError(f"object '{name}' has no material", self.loc(pre + "ply") or self.loc(pre + "shape"))
+        mat = mat_p.values[0]
+        if mat not in self.scene.materials:
+            raise SceneError(f"object '{name}': undefined material '{mat}'", mat_p.value_loc())
+        m = self.matrix(pre + "transformation")
+        xf = np.eye(4)
+        if shape_m is not None:
+            xf = shape_m
+        if m is not None:
+            xf = m @ xf
+        shape = S.TriangleMesh(transform=xf, material=mat, name=name, mesh=mesh)
+        extras = self.mat_extras.get(mat, {})
+        shape.emission = extras.get("emission")
+        shape.media = extras.get("media")
+        shape.alpha = extras.get("alpha")
+        if self.bool(pre + "camerainvisible", False):
+            self.approx(pre + "camerainvisible", f"object '{name}': camera invisibility is not kept")
+        self.int(pre + "id", 0)
+        self.scene.shapes.append(shape)
+
+    # ---------------------------------------------------------------- lights
+    def light_common(self, pre: str, light: L.Light) -> None:
+        m = self.matrix(pre + "transformation")
+        if m is not None:
+            light.transform = m @ light.transform
+        self.int(pre + "id", 0)
+        self.float(pre + "importance", 1.0)
+        self.int(pre + "samples", -1)
+        for key in ("visibility.indirect.diffuse.enable", "visibility.indirect.glossy.enable",
+                    "visibility.indirect.specular.enable"):
+            if not self.bool(pre + key, True):
+                self.approx(pre + key, f"light '{light.name}': {key} = false is not kept")
+        for key in ("visibilitymap.enable", "visibilitymapcache.enable"):
+            self.bool(pre + key, False)  # a sampling aid: no effect on the image's expectation
+
+    def emitted(self, pre: str):
+        colour = self.colour(pre + "color", 1.0)
+        gain = self.colour(pre + "gain", 1.0)
+        value = _mul(colour, gain)
+        power = self.float(pre + "power", 0.0)
+        eff = self.float(pre + "efficiency", self.float(pre + "efficency", 0.0))
+        self.bool(pre + "normalizebycolor", True)
+        return value, sem.emission_power(power, eff)
+
+    def lower_light(self, name: str) -> None:
+        pre = f"scene.lights.{name}."
+        ltype = self.string(pre + "type", "sky2")  # parselights.cpp default
+        light: L.Light
+        if ltype in ("sky2", "sky"):
+            light = L.SkyLight(direction=self.vec3(pre + "dir", (0.0, 0.0, 1.0)),
+                               turbidity=self.float(pre + "turbidity", 2.2),
+                               albedo=self.colour(pre + "groundalbedo", 0.0),
+                               model="hosek-wilkie" if ltype == "sky2" else "preetham")
+            light.params = {}
+            # canonical sky units are Mitsuba 3's sunsky: sky2 radiance is that
+            # times LUXCORE_SKY2_SCALE (measured, assets/sky.py); a grey gain
+            # folds into the scale, a coloured one is kept for LuxCore only
+            from ...assets.sky import LUXCORE_SKY2_SCALE
+            grey, tint = _grey_and_tint(self.colour(pre + "gain", 1.0))
+            light.scale = grey * (LUXCORE_SKY2_SCALE if ltype == "sky2" else 1.0)
+            if tint is not None:
+                light.params["luxcore:gain"] = tint
+                self.approx(pre + "gain", f"light '{name}': a coloured gain is kept for LuxCore only")
+            if self.bool(pre + "ground.enable", False):
+                light.params["luxcore:ground.color"] = self.colour(pre + "ground.color", RGB(0.75, 0.75, 0.75))
+                light.params["luxcore:ground.autoscale"] = self.bool(pre + "ground.autoscale", True)
+            else:
+                # without its ground, sky2 below the horizon is the model at the
+                # horizon, not black (measured with pyluxcore 2.11, assets/sky.py)
+                light.below_horizon = "horizon"
+            for key in ("distribution.width", "distribution.height"):
+                self.int(pre + key, 0)
+        elif ltype == "sun":
+            light = L.SunLight(direction=self.vec3(pre + "dir", (0.0, 0.0, 1.0)),
+                               turbidity=self.float(pre + "turbidity", 2.2),
+                               size=max(1.0, self.float(pre + "relsize", 1.0)),
+                               # slg/lights/sunlight.cpp: LuxCore's own sun, not the
+                               # Hosek-Wilkie one (measured: assets/sky.py)
+                               model="luxcore")
+            # in the units of sky2 (LUXCORE_SKY2_SCALE times the canonical ones):
+            # measured in tests/test_sky.py (the corpus sky2 + sun scene)
+            from ...assets.sky import LUXCORE_SKY2_SCALE
+            grey, tint = _grey_and_tint(self.colour(pre + "gain", 1.0))
+            light.scale, light.params = grey * LUXCORE_SKY2_SCALE, {}
+            if tint is not None:
+                light.params["luxcore:gain"] = tint
+                self.approx(pre + "gain", f"light '{name}': a coloured gain is kept for LuxCore only")
+        elif ltype == "infinite":
+            fp = self.props.get(pre + "file")
+            if fp is None:
+                raise SceneError(f"light '{name}': infinite light without 'file'", self.loc(pre + "type"))
+            path = self.asset(fp.values[0], fp.value_loc(), "image file")
+            gamma = self.float(pre + "gamma", sem.LUXCORE_IMAGE_GAMMA)
+            # LuxCore's equirect orientation is pbrt-v3's: u = atan2(y, x)/2pi,
+            # v = acos(z)/pi (FORMAT-FACTS), the canonical one.
+            light = L.EnvironmentLight(filename=path, mapping="equirect", encoding=sem.encoding_of_gamma(gamma),
+                                       radiance=self.colour(pre + "gain", 1.0))
+            if self.bool(pre + "sampleupperhemisphereonly", False):
+                self.approx(pre + "sampleupperhemisphereonly", f"light '{name}': upper-hemisphere sampling is not kept")
+            self.string(pre + "storage", "auto")
+        elif ltype == "constantinfinite":
+            light = L.EnvironmentLight(radiance=_mul(self.colour(pre + "color", 1.0), self.colour(pre + "gain", 1.0)))
+        elif ltype in ("point", "spot", "distant", "sharpdistant"):
+            value, power = self.emitted(pre)
+            if ltype == "point":
+                pos = self.vec3(pre + "position", (0.0, 0.0, 0.0))
+                # slg/lights/pointlight.cpp: Illuminate returns gain*color/(4 pi)
+                # per steradian (measured too: tests/test_luxcore_render.py)
+                light = L.PointLight(intensity=_mul(value, 1.0 / (4.0 * math.pi)), transform=_translate(pos))
+            elif ltype == "spot":
+                pos = self.vec3(pre + "position", (0.0, 0.0, 0.0))
+                target = self.vec3(pre + "target", (0.0, 0.0, 1.0))
+                # slg/lights/spotlight.cpp uses pbrt-v3's spot falloff (not verified by rendering)
+                light = L.SpotLight(intensity=value, transform=_look_along(pos, target),
+                                    cone_angle=self.float(pre + "coneangle", 30.0),
+                                    cone_delta=self.float(pre + "conedeltaangle", 5.0), falloff="quartic")
+            else:
+                # `direction` is where the light travels (slg/lights/distantlight.cpp)
+                d = self.vec3(pre + "direction", (0.0, 0.0, 1.0))
+                light = L.DistantLight(irradiance=value, transform=_look_along((0, 0, 0), d))
+                if ltype == "distant":
+                    theta = self.float(pre + "theta", 10.0)
+                    self.approx(pre + "type", f"light '{name}': a distant light of spread {theta} deg becomes "
+                                "a sharp (delta) distant light")
+            light.power = power
+        else:
+            params = {}
+            for p in self.props.with_prefix(pre):
+                if p.name != pre + "type":
+                    p.used = True
+                    params[p.name[len(pre):]] = p.values
+            light = L.UnknownLight(type=ltype, source_format="luxcore", params=params)
+            self.diags.add("unknown-type", f"light '{name}': type '{ltype}' is kept as unknown",
+                           self.loc(pre + "type"), "warning", FMT)
+        light.name = name
+        if not isinstance(light, L.UnknownLight):
+            self.light_common(pre, light)
+        self.scene.lights.append(light)
+
+    def lower_legacy_lights(self) -> None:
+        """The LuxCore 1.x names scene.infinitelight.* / scene.skylight.* / scene.sunlight.*."""
+        for legacy in ("infinitelight", "skylight", "sunlight"):
+            if self.props.with_prefix(f"scene.{legacy}."):
+                self.diags.add("unsupported", f"the legacy 'scene.{legacy}' syntax is not supported",
+                               self.props.with_prefix(f"scene.{legacy}.")[0].loc, "warning", FMT)
+
+
+def _grey_and_tint(gain):
+    """A gain as (grey factor, None) when it is grey, else (1, the RGB)."""
+    if isinstance(gain, (int, float)):
+        return float(gain), None
+    if isinstance(gain, RGB) and gain.r == gain.g == gain.b:
+        return float(gain.r), None
+    return 1.0, gain
+
+
+def _mul(a, b):
+    if isinstance(b, (int, float)) and b == 1.0:
+        return a
+    if isinstance(a, T.TextureRef) or isinstance(b, T.TextureRef):
+        return None
+    if isinstance(a, (int, float)) and isinstance(b, (int, float)):
+        return a * b
+    ra = a if isinstance(a, RGB) else RGB(a, a, a)
+    rb = b if isinstance(b, RGB) else RGB(b, b, b)
+    return RGB(ra.r * rb.r, ra.g * rb.g, ra.b * rb.b)
+
+
+def _translate(p) -> np.ndarray:
+    m = np.eye(4)
+    m[:3, 3] = p
+    return m
+
+
+def _look_along(pos, target) -> np.ndarray:
+    """Light-to-world with light-space +z from `pos` toward `target`."""
+    z = np.subtract(target, pos).astype(np.float64)
+    z /= np.linalg.norm(z)
+    a = np.array([1.0, 0.0, 0.0]) if abs(z[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
+    x = np.cross(a, z)
+    x /= np.linalg.norm(x)
+    y = np.cross(z, x)
+    m = np.eye(4)
+    m[:3, 0], m[:3, 1], m[:3, 2], m[:3, 3] = x, y, z, pos
+    return m
+
+
+def read(path: str, diagnostics: Diagnostics | None = None) -> Scene:
+    diagnostics = diagnostics if diagnostics is not None else Diagnostics()
+    return _Reader(path, diagnostics).load()

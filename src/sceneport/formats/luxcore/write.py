@@ -1,0 +1,854 @@
+"""LuxCore SDL writer: `<name>.cfg` (render settings, a linear image
+pipeline) + `<name>.scn` (the scene) + meshes as PLY (uv properties named
+``s``/``t``, the only names LuxCore reads, FORMAT-FACTS) + copied images.
+
+LuxCore opens every file name relative to the folder it is started in: the
+files written here are relative to the output folder, so run LuxCore there
+(`sceneport.verify.luxcore.render` does).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+
+import numpy as np
+
+from ...assets.ply import write_ply
+from ...diagnostics import Diagnostics
+from ...output import Output
+from ...scene import lights as L
+from ...scene import materials as M
+from ...scene import media as V
+from ...scene import shapes as S
+from ...scene import textures as T
+from ...scene.scene import Scene
+from ...scene.spectra import RGB, Blackbody, NamedSpectrum, SampledSpectrum, blackbody_rgb
+from ..pbrt.spectra_data import GLASS_ETA
+from ..pbrt.write import primitive_mesh
+from . import semantics as sem
+
+FMT = ("luxcore",)
+
+
+def num(x: float) -> str:
+    x = float(x)
+    if x == int(x) and abs(x) < 1e15:
+        return str(int(x))
+    return f"{x:.9g}"
+
+
+def nums(values) -> str:
+    return " ".join(num(v) for v in values)
+
+
+def _three(colour: str) -> str:
+    """A colour of one number as three: LuxCore reads a light's gain and
+    colour as a Spectrum, and one value is an error ("Wrong number of values
+    in property"; slg/scene/parselights.cpp, Get<Spectrum>)."""
+    return " ".join([colour] * 3) if len(colour.split()) == 1 else colour
+
+
+def quote(s: str) -> str:
+    return '"' + s.replace('"', "'") + '"'
+
+
+class _Writer:
+    def __init__(self, scene: Scene, out: Output, diagnostics: Diagnostics, main_name: str):
+        self.scene = scene
+        self.out = out
+        self.diags = diagnostics
+        self.stem = os.path.splitext(main_name)[0]
+        self.main_name = main_name
+        self.lines: list[str] = []
+        self.copied: dict[str, str] = {}  # source path -> name in the output
+        self.written_textures: set[str] = set()
+        self.material_variants: dict[tuple, str] = {}
+        self.mesh_files: dict[int, str] = {}
+
+    def warn(self, code: str, message: str) -> None:
+        self.diags.add(code, message, None, "warning", FMT)
+
+    def put(self, name: str, value: str) -> None:
+        self.lines.append(f"{name} = {value}")
+
+    # ---------------------------------------------------------------- values
+    def colour(self, v, what: str, scale: float = 1.0) -> str:
+        """A constant colour as LuxCore numbers, times `scale`."""
+        if scale != 1.0:
+            text = self.colour(v, what)
+            return nums(float(x) * scale for x in text.split())
+        if isinstance(v, bool):
+            v = float(v)
+        if isinstance(v, (int, float)):
+            return num(v)
+        if isinstance(v, RGB):
+            return nums(v.as_tuple())
+        if isinstance(v, NamedSpectrum):
+            rgb = sem.spectrum_rgb(v)
+            if rgb is None and v.name in GLASS_ETA:
+                rgb = RGB(GLASS_ETA[v.name], GLASS_ETA[v.name], GLASS_ETA[v.name])
+            if rgb is not None:
+                self.warn("approximated", f"{what}: spectrum '{v.name}' written as RGB {nums(rgb.as_tuple())}")
+                return nums(rgb.as_tuple())
+            self.warn("approximated", f"{what}: spectrum '{v.name}' has no RGB here; written as 1")
+            return "1"
+        if isinstance(v, Blackbody):
+            rgb = blackbody_rgb(v.kelvin)
+            self.warn("approximated", f"{what}: blackbody {v.kelvin:g} K written as RGB")
+            return nums(rgb.as_tuple())
+        if isinstance(v, SampledSpectrum):
+            rgb = sem.sampled_to_rgb(v.wavelengths, v.values)
+            self.warn("approximated", f"{what}: a sampled spectrum written as RGB {nums(rgb.as_tuple())}")
+            return nums(rgb.as_tuple())
+        raise TypeError(v)
+
+    def spectrum(self, v, what: str, scale: float = 1.0) -> str:
+        """A property LuxCore reads as a Spectrum (every light's colour, gain,
+        ground albedo and colour): always three numbers (see `_three`)."""
+        return _three(self.colour(v, what, scale))
+
+    def value(self, v, what: str, default="0.5") -> str:
+        """A texture-valued parameter: a constant or the name of a texture."""
+        if isinstance(v, T.TextureRef):
+            if v.name in self.written_textures:
+                return v.name
+            self.warn("dropped", f"{what}: texture '{v.name}' could not be written; the default {default} is used")
+            return default
+        return self.colour(v, what)
+
+    def copy_file(self, path: str, folder: str) -> str:
+        if path in self.copied:
+            return self.copied[path]
+        src = path if os.path.isabs(path) else os.path.join(self.scene.base_dir, path)
+        norm = os.path.normpath(path)
+        # keep a relative layout (so names survive a round trip), else a folder of their own
+        keep = not os.path.isabs(path) and not norm.startswith("..")
+        rel = self.out.unique(norm.replace(os.sep, "/") if keep else f"{folder}/{os.path.basename(path)}")
+        if not keep:
+            self.diags.add("asset", f"'{path}' copied as '{rel}' (outside the scene's folder)", None, "note", FMT)
+        if os.path.exists(src):
+            self.out.copy(src, rel)
+        else:
+            self.diags.add("missing-file", f"'{path}' does not exist; it is referenced but not copied", None,
+                           "warning", FMT)
+        self.copied[path] = rel
+        return rel
+
+    # ---------------------------------------------------------------- render settings
+    def cfg(self) -> str:
+        o = self.scene.options
+        c = ["# written by sceneport; LuxCore resolves names from the folder it runs in: run it here",
+             f"scene.file = {quote(self.stem + '.scn')}",
+             f"film.width = {o.film.width}", f"film.height = {o.film.height}"]
+        kind = {"volpath": "PATHCPU", "path": "PATHCPU", "bdpt": "BIDIRCPU", "lightpath": "LIGHTCPU"}.get(
+            o.integrator.kind)
+        if kind is None:
+            kind = "PATHCPU"
+            self.warn("approximated", f"integrator '{o.integrator.kind}' written as LuxCore's path tracer")
+        if o.integrator.kind == "path":
+            self.diags.add("approximated", "integrator 'path' written as LuxCore's path tracer, which also "
+                           "traces media (read back as volpath)", None, "note", FMT)
+        c.append(f"renderengine.type = {quote(kind)}")
+        if o.sampler.kind not in ("sobol", "independent", "random"):
+            self.diags.add("approximated", f"sampler '{o.sampler.kind}' written as LuxCore's SOBOL", None, "note", FMT)
+        c.append(f'sampler.type = "{"RANDOM" if o.sampler.kind in ("independent", "random") else "SOBOL"}"')
+        c.append(f"batch.haltspp = {o.sampler.spp}")
+        if o.sampler.seed:
+            c.append(f"renderengine.seed = {o.sampler.seed}")
+        # LuxCore's depths count vertices: pbrt's bounces plus one (see read.py)
+        depth = o.integrator.max_depth + 1 if o.integrator.max_depth > 0 else 64
+        if o.integrator.max_depth <= 0:
+            self.diags.add("approximated", "an unlimited path depth written as 64", None, "note", FMT)
+        foreign = sorted(k for part in (o.params, o.film.params, o.integrator.params, o.sampler.params,
+                                        o.camera.params) for k in part if not k.startswith("luxcore:"))
+        if foreign:
+            self.diags.add("dropped", "settings of other renderers are not written: " + ", ".join(foreign),
+                           None, "note", FMT)
+        # all four limits: LuxCore's defaults cap diffuse and glossy bounces at 4
+        # (src/slg/engines/pathtracer.cpp), pbrt has only the total
+        c += [f"path.pathdepth.{k} = {depth}" for k in ("total", "diffuse", "glossy", "specular")]
+        for key, val in sorted(o.params.items()):
+            if key.startswith(("luxcore:path.russianroulette", "luxcore:path.clamping")):
+                c.append(f"{key[len('luxcore:'):]} = {val}")
+        f = o.filter
+        if f.kind == "box":
+            c += ['film.filter.type = "BOX"', f"film.filter.xwidth = {num(f.radius[0])}",
+                  f"film.filter.ywidth = {num(f.radius[1])}"]
+        elif f.kind == "gaussian":
+            c += ['film.filter.type = "GAUSSIAN"', f"film.filter.xwidth = {num(f.radius[0])}",
+                  f"film.filter.ywidth = {num(f.radius[1])}",
+                  f"film.filter.gaussian.alpha = {num(1.0 / (2 * f.sigma * f.sigma))}"]
+        elif f.kind == "mitchell":
+            c += ['film.filter.type = "MITCHELL"', f"film.filter.xwidth = {num(f.radius[0])}",
+                  f"film.filter.ywidth = {num(f.radius[1])}", f"film.filter.mitchell.b = {num(f.b)}",
+                  f"film.filter.mitchell.c = {num(f.c)}"]
+        else:
+            c += ['film.filter.type = "GAUSSIAN"', f"film.filter.xwidth = {num(f.radius[0])}",
+                  f"film.filter.ywidth = {num(f.radius[1])}"]
+            self.warn("approximated", f"pixel filter '{f.kind}' written as a gaussian")
+        # a fixed linear pipeline: the film's values are the scene's radiance times exposure
+        c += ['film.imagepipelines.0.0.type = "TONEMAP_LINEAR"',
+              f"film.imagepipelines.0.0.scale = {num(o.film.exposure)}",
+              ]
+        if o.film.filename:
+            c += ['film.outputs.0.type = "RGB_IMAGEPIPELINE"', "film.outputs.0.index = 0",
+                  f"film.outputs.0.filename = {quote(o.film.filename)}"]
+        return "\n".join(c) + "\n"
+
+    # ---------------------------------------------------------------- camera
+    def camera(self) -> None:
+        o = self.scene.options
+        cam = o.camera
+        w, h = o.film.width, o.film.height
+        if cam.projection not in ("perspective", "orthographic", "spherical"):
+            self.warn("approximated", f"camera '{cam.projection}' written as perspective")
+        self.put("scene.camera.type", quote({"spherical": "environment"}.get(cam.projection, "perspective")
+                                            if cam.projection != "orthographic" else "orthographic"))
+        m = np.asarray(cam.transform, dtype=np.float64)
+        x, y, z, orig = m[:3, 0], m[:3, 1], m[:3, 2], m[:3, 3]
+        zn = z / np.linalg.norm(z)
+        yn = y / np.linalg.norm(y)
+        r3 = m[:3, :3]
+        if not np.allclose(np.abs(r3.T @ r3), np.eye(3), atol=1e-6):
+            self.warn("approximated", "camera transform with scale or shear written as a look-at")
+            yn = yn - zn * float(np.dot(yn, zn))
+            yn /= np.linalg.norm(yn)
+        self.put("scene.camera.lookat.orig", nums(orig))
+        self.put("scene.camera.lookat.target", nums(orig + zn))
+        self.put("scene.camera.up", nums(yn))
+        lux_right = np.cross(zn, yn)  # LuxCore's image right with its default window
+        mirrored = float(np.dot(lux_right, x)) < 0  # canonical image right is LuxCore's left
+        if not mirrored and cam.screen_window is None and cam.fov_axis == "larger":
+            self.put("scene.camera.fieldofview", num(cam.fov))  # LuxCore's own form
+        else:
+            # explicit window: the fov spans screen -1..1, pbrt's window puts that on the shorter axis
+            fov = cam.fov_along("smaller", w, h)
+            if cam.fov_axis != "smaller":
+                self.diags.add("approximated", f"field of view {cam.fov:g} along '{cam.fov_axis}' written as "
+                               f"{fov:g} along the shorter axis", None, "note", FMT)
+            ratio = w / h
+            win = cam.screen_window or ((-ratio, ratio, -1.0, 1.0) if ratio >= 1 else
+                                        (-1.0, 1.0, -1 / ratio, 1 / ratio))
+            x0, x1, y0, y1 = win
+            if mirrored:
+                x0, x1 = -x0, -x1
+            self.put("scene.camera.fieldofview", num(fov))
+            self.put("scene.camera.screenwindow", nums((x0, x1, y0, y1)))
+        if cam.lens_radius > 0:
+            self.put("scene.camera.lensradius", num(cam.lens_radius))
+        self.put("scene.camera.focaldistance", num(cam.focus_distance))
+        if cam.near_clip is not None:
+            self.put("scene.camera.cliphither", num(cam.near_clip))
+        if cam.far_clip is not None:
+            self.put("scene.camera.clipyon", num(cam.far_clip))
+        if (cam.shutter_open, cam.shutter_close) != (0.0, 1.0):
+            self.put("scene.camera.shutteropen", num(cam.shutter_open))
+            self.put("scene.camera.shutterclose", num(cam.shutter_close))
+        if cam.medium and cam.medium in self.scene.media:
+            self.put("scene.camera.volume", quote(cam.medium))
+
+    # ---------------------------------------------------------------- media
+    def media(self) -> None:
+        for name in sorted(self.scene.media):
+            med = self.scene.media[name]
+            pre = f"scene.volumes.{name}."
+            if not isinstance(med, V.HomogeneousMedium) or med.preset:
+                if isinstance(med, V.UnknownMedium) and med.source_format == "luxcore":
+                    self.put(pre + "type", quote(med.type))
+                    for k in sorted(med.params):
+                        self.put(pre + k, " ".join(med.params[k]))
+                    continue
+                self.warn("dropped", f"medium '{name}' ({type(med).__name__}) written as a clear volume")
+                self.put(pre + "type", '"clear"')
+                self.put(pre + "absorption", "0 0 0")
+                continue
+            what = f"medium '{name}'"
+            if med.scale != 1.0:
+                self.diags.add("approximated", f"{what}: scale {med.scale:g} folded into its coefficients", None,
+                               "note", FMT)
+            if _is_zero(med.sigma_s) or med.scale == 0:
+                self.put(pre + "type", '"clear"')
+                self.put(pre + "absorption", self.colour(med.sigma_a, what, med.scale))
+            else:
+                self.put(pre + "type", '"homogeneous"')
+                self.put(pre + "absorption", self.colour(med.sigma_a, what, med.scale))
+                self.put(pre + "scattering", self.colour(med.sigma_s, what, med.scale))
+                self.put(pre + "asymmetry", nums((med.g,) * 3))
+            if not _is_zero(med.emission):
+                self.put(pre + "emission", self.colour(med.emission, what, med.emission_scale))
+
+    # ---------------------------------------------------------------- textures
+    def textures(self) -> None:
+        pending = sorted(self.scene.textures)
+        # textures may refer to textures: write in dependency order
+        for _ in range(len(pending) + 1):
+            rest = []
+            for name in pending:
+                if self._deps_ready(self.scene.textures[name]):
+                    self.texture(name, self.scene.textures[name])
+                else:
+                    rest.append(name)
+            pending = rest
+            if not pending:
+                break
+        for name in pending:
+            self.warn("dropped", f"texture '{name}' refers to textures that cannot be written")
+
+    def _deps_ready(self, tex) -> bool:
+        for attr in ("tex", "scale", "tex1", "tex2", "amount", "value"):
+            v = getattr(tex, attr, None)
+            if isinstance(v, T.TextureRef) and v.name not in self.written_textures and v.name in self.scene.textures:
+                return False
+        return True
+
+    def mapping(self, pre: str, m: T.UVMapping, what: str) -> None:
+        if m.kind != "uv":
+            self.warn("approximated", f"{what}: a {m.kind} mapping written as uv mapping")
+        self.put(pre + "mapping.type", '"uvmapping2d"')
+        self.put(pre + "mapping.uvscale", nums((m.su, m.sv)))
+        self.put(pre + "mapping.uvdelta", nums((m.du, sem.flip_v_offset(m.sv, m.dv))))
+
+    def texture(self, name: str, tex) -> None:
+        pre = f"scene.textures.{name}."
+        what = f"texture '{name}'"
+        if isinstance(tex, T.ImageTexture):
+            self.put(pre + "type", '"imagemap"')
+            self.put(pre + "file", quote(self.copy_file(tex.filename, "textures")))
+            gamma, exact = sem.gamma_of_encoding(tex.encoding)
+            if not exact:
+                self.warn("approximated", f"{what}: sRGB encoding written as LuxCore gamma 2.2")
+            self.put(pre + "gamma", num(gamma))
+            if tex.scale != 1.0:
+                self.put(pre + "gain", num(tex.scale))
+            if tex.channel:
+                self.put(pre + "channel", quote(tex.channel))
+            if tex.wrap != "repeat":
+                self.put(pre + "wrap", quote(tex.wrap))
+            if tex.filter == "point":
+                self.put(pre + "filter", '"nearest"')
+            if tex.invert:
+                self.warn("dropped", f"{what}: invert is not written")
+            self.mapping(pre, tex.mapping, what)
+        elif isinstance(tex, T.ConstantTexture):
+            v = tex.value
+            self.put(pre + "type", '"constfloat1"' if isinstance(v, (int, float)) else '"constfloat3"')
+            self.put(pre + "value", self.value(v, what))
+        elif isinstance(tex, T.ScaleTexture):
+            self.put(pre + "type", '"scale"')
+            self.put(pre + "texture1", self.value(tex.tex, what, "1"))
+            self.put(pre + "texture2", self.value(tex.scale, what, "1"))
+        elif isinstance(tex, T.MixTexture):
+            self.put(pre + "type", '"mix"')
+            self.put(pre + "texture1", self.value(tex.tex1, what, "0"))
+            self.put(pre + "texture2", self.value(tex.tex2, what, "1"))
+            self.put(pre + "amount", self.value(tex.amount, what))
+        elif isinstance(tex, T.CheckerboardTexture):
+            self.put(pre + "type", '"checkerboard2d"' if tex.dimension == 2 else '"checkerboard3d"')
+            self.put(pre + "texture1", self.value(tex.tex1, what, "1"))
+            self.put(pre + "texture2", self.value(tex.tex2, what, "0"))
+            if tex.dimension == 2:
+                self.mapping(pre, tex.mapping, what)
+        elif isinstance(tex, T.ProceduralTexture) and tex.source_format == "luxcore":
+            self.put(pre + "type", quote(tex.type))
+            for k in sorted(tex.params):
+                self.put(pre + k, " ".join(tex.params[k]))
+        else:
+            self.warn("dropped", f"{what}: {getattr(tex, 'type', type(tex).__name__)} has no LuxCore equivalent")
+            return
+        self.written_textures.add(name)
+
+    # ---------------------------------------------------------------- materials
+    def roughness(self, pre: str, r: M.Roughness, what: str) -> None:
+        def one(a):
+            if isinstance(a, (int, float)):
+                if r.remap == "pbrt-v4":
+                    a = math.sqrt(a)
+                elif r.remap == "pbrt-v3":
+                    from ..pbrt.read import v3_roughness_to_alpha
+                    a = v3_roughness_to_alpha(a)
+                return num(sem.lux_roughness_from_alpha(float(a)))
+            if r.remap:
+                self.warn("approximated", f"{what}: a remapped roughness texture is written unmapped")
+            return self.value(a, what, "0.1")
+        if r.distribution == "beckmann":
+            self.warn("approximated", f"{what}: a Beckmann roughness written as LuxCore's GGX-like alpha")
+        self.put(pre + "uroughness", one(r.alpha_u))
+        self.put(pre + "vroughness", one(r.alpha_v))
+
+    def conductor(self, pre: str, mat: M.Conductor, what: str) -> None:
+        if mat.reflectance is not None:
+            if mat.roughness.is_smooth:
+                self.put(pre + "type", '"mirror"')
+                self.put(pre + "kr", self.value(mat.reflectance, what, "1"))
+                return
+            # metal2 with a fresnelcolor texture: LuxCore's metal given by its colour
+            tex = f"{pre[len('scene.materials.'):-1]}__fresnel"
+            self.lines_before.append(f'scene.textures.{tex}.type = "fresnelcolor"')
+            self.lines_before.append(f"scene.textures.{tex}.kr = {self.value(mat.reflectance, what, '1')}")
+            self.put(pre + "type", '"metal2"')
+            self.put(pre + "fresnel", tex)
+            self.roughness(pre, mat.roughness, what)
+            return
+        self.put(pre + "type", '"metal2"')
+        eta = mat.eta if mat.eta is not None else NamedSpectrum("metal-Cu-eta")
+        k = mat.k if mat.k is not None else NamedSpectrum("metal-Cu-k")
+        preset = sem.preset_of(eta, k)
+        if preset is not None and self.scene.source_format in ("luxcore", "luxrender"):
+            # the source's own preset: LuxCore's table (fresnelpreset.cpp)
+            self.put(pre + "preset", quote(preset))
+        else:
+            # RGB n/k (pbrt/spectra_data.py), not LuxCore's preset of the same
+            # metal: rendered against Mitsuba 3 (tests/test_luxcore_metal.py)
+            # the preset's blue is 5-9% high for gold and copper, n/k within 1.5%
+            rgb_eta, rgb_k = sem.spectrum_rgb(eta), sem.spectrum_rgb(k)
+            if rgb_eta is None and isinstance(eta, SampledSpectrum):
+                rgb_eta = sem.sampled_to_rgb(eta.wavelengths, eta.values)
+            if rgb_k is None and isinstance(k, SampledSpectrum):
+                rgb_k = sem.sampled_to_rgb(k.wavelengths, k.values)
+            if rgb_eta is not None and rgb_k is not None and not isinstance(eta, (RGB, float, int)):
+                self.warn("approximated", f"{what}: conductor spectra written as RGB n/k")
+            self.put(pre + "n", self.value(rgb_eta if rgb_eta is not None else eta, what))
+            self.put(pre + "k", self.value(rgb_k if rgb_k is not None else k, what))
+        self.roughness(pre, mat.roughness, what)
+
+    def material_body(self, name: str, mat: M.Material) -> None:
+        pre = f"scene.materials.{name}."
+        what = f"material '{name}'"
+        if isinstance(mat, M.Diffuse):
+            rough = not (isinstance(mat.sigma, (int, float)) and mat.sigma == 0)
+            self.put(pre + "type", '"roughmatte"' if rough else '"matte"')
+            self.put(pre + "kd", self.value(mat.reflectance, what))
+            if rough:
+                self.put(pre + "sigma", self.value(mat.sigma, what, "0"))
+        elif isinstance(mat, M.Dielectric):
+            kind = "archglass" if mat.thin else ("glass" if mat.roughness.is_smooth else "roughglass")
+            if mat.thin and not mat.roughness.is_smooth:
+                self.warn("approximated", f"{what}: a rough thin dielectric written as smooth archglass")
+            self.put(pre + "type", quote(kind))
+            self.put(pre + "kr", self.value(mat.reflectance, what, "1"))
+            self.put(pre + "kt", self.value(mat.transmittance, what, "1"))
+            eta = mat.eta
+            if isinstance(eta, NamedSpectrum) and eta.name in GLASS_ETA:
+                self.warn("approximated", f"{what}: dispersive '{eta.name}' written as IOR {GLASS_ETA[eta.name]}")
+                eta = GLASS_ETA[eta.name]
+            self.put(pre + "interiorior", self.value(eta, what, "1.5"))
+            self.put(pre + "exteriorior", "1")
+            if kind == "roughglass":
+                self.roughness(pre, mat.roughness, what)
+        elif isinstance(mat, M.Conductor):
+            self.conductor(pre, mat, what)
+        elif isinstance(mat, M.CoatedDiffuse):
+            if mat.model != "ashikhmin-shirley":
+                self.warn("approximated", f"{what}: coated diffuse ({mat.model}) written as LuxCore glossy2 "
+                          "(an Ashikhmin-Shirley coat)")
+            self.put(pre + "type", '"glossy2"')
+            self.put(pre + "kd", self.value(mat.diffuse, what))
+            if isinstance(mat.eta, (int, float)) and isinstance(mat.specular, (int, float, RGB)):
+                self.put(pre + "ks", self.colour(sem.ks_from_coat(float(mat.eta), mat.specular), what))
+            else:
+                self.warn("approximated", f"{what}: a textured coat written with ks 0.04 (eta 1.5)")
+                self.put(pre + "ks", "0.04")
+            self.roughness(pre, mat.roughness, what)
+            if not _is_zero(mat.albedo) and isinstance(mat.thickness, (int, float)) and mat.thickness:
+                self.put(pre + "ka", self.value(mat.albedo, what, "0"))
+                self.put(pre + "d", self.value(mat.thickness, what, "0"))
+        elif isinstance(mat, M.Mix):
+            # LuxCore's amount weights material2, as the canonical Mix (FORMAT-FACTS "Mix weights")
+            self.put(pre + "type", '"mix"')
+            self.put(pre + "material1", quote(mat.materials[0]))
+            self.put(pre + "material2", quote(mat.materials[1]))
+            self.put(pre + "amount", self.value(mat.amount, what))
+        elif isinstance(mat, M.Interface):
+            self.put(pre + "type", '"null"')
+        elif isinstance(mat, M.DiffuseTransmission):
+            self.put(pre + "type", '"mattetranslucent"')
+            s = mat.scale
+            self.put(pre + "kr", self.value(_scaled(mat.reflectance, s) if isinstance(s, (int, float)) else
+                                            mat.reflectance, what))
+            self.put(pre + "kt", self.value(_scaled(mat.transmittance, s) if isinstance(s, (int, float)) else
+                                            mat.transmittance, what))
+        elif isinstance(mat, M.TwoSided):
+            self.put(pre + "type", '"twosided"')
+            self.put(pre + "frontmaterial", quote(mat.front))
+            self.put(pre + "backmaterial", quote(mat.back or mat.front))
+        elif isinstance(mat, M.Principled):
+            self.put(pre + "type", '"disney"')
+            for key, attr in (("basecolor", "base_color"), ("metallic", "metallic"), ("roughness", "roughness"),
+                              ("specular", "specular"), ("speculartint", "specular_tint"),
+                              ("clearcoat", "clearcoat"), ("clearcoatgloss", "clearcoat_gloss"),
+                              ("anisotropic", "anisotropic"), ("sheen", "sheen"), ("sheentint", "sheen_tint")):
+                self.put(pre + key, self.value(getattr(mat, attr), what))
+            if not (_is_zero(mat.spec_trans) and _is_zero(mat.diff_trans)):
+                self.warn("dropped", f"{what}: principled transmission is not written")
+        elif isinstance(mat, M.CoatedConductor):
+            self.warn("approximated", f"{what}: coated conductor written as metal2 without its coat")
+            self.conductor(pre, M.Conductor(eta=mat.conductor_eta, k=mat.conductor_k, reflectance=mat.reflectance,
+                                            roughness=mat.conductor_roughness), what)
+        elif isinstance(mat, M.Unknown) and mat.source_format == "luxcore":
+            self.put(pre + "type", quote(mat.type))
+            for k in sorted(mat.params):
+                self.put(pre + k, " ".join(mat.params[k]))
+        else:
+            self.warn("approximated", f"{what}: {type(mat).__name__} {getattr(mat, 'type', '')} has no LuxCore "
+                      "equivalent; written as a grey matte")
+            self.put(pre + "type", '"matte"')
+            self.put(pre + "kd", "0.5")
+        if mat.bump is not None:
+            self.put(pre + "bumptex", self.value(mat.bump, what, "0"))
+        same = [n for n in sorted(self.written_textures) if isinstance(self.scene.textures.get(n), T.ImageTexture)
+                and self.scene.textures[n].filename == mat.normal_map
+                and self.scene.textures[n].encoding == "linear"]
+        if mat.normal_map and same:
+            self.put(pre + "normaltex", same[0])
+        elif mat.normal_map:
+            tex = f"{name}__normalmap"
+            self.lines_before.append(f'scene.textures.{tex}.type = "imagemap"')
+            self.lines_before.append(f"scene.textures.{tex}.file = {quote(self.copy_file(mat.normal_map, 'textures'))}")
+            self.lines_before.append(f"scene.textures.{tex}.gamma = 1")
+            self.put(pre + "normaltex", tex)
+        if mat.one_sided and not isinstance(mat, (M.Dielectric, M.Interface, M.Mix, M.TwoSided)):
+            self.warn("approximated", f"{what}: a one-sided material is two-sided in LuxCore")
+
+    def materials(self) -> None:
+        for name in _material_order(self.scene):
+            self.material_body(name, self.scene.materials[name])
+
+    def variant(self, shape: S.Shape, index: int) -> str:
+        """The material name a shape uses: its own, or a copy that carries
+        the shape's emission, media and cut-out (LuxCore keeps those on the
+        material)."""
+        base = shape.material if shape.material in self.scene.materials else None
+        if base is None:
+            if shape.material is not None:
+                self.warn("undefined-reference", f"shape '{shape.name}': material '{shape.material}' is undefined; "
+                          "a grey matte is used")
+            base = "__sceneport_default"
+            if base not in self.scene.materials and base not in self.material_variants.values():
+                self.material_variants[("__default",)] = base
+                self.put(f"scene.materials.{base}.type", '"matte"')
+                self.put(f"scene.materials.{base}.kd", "0.5")
+        em, media, alpha = shape.emission, shape.media, shape.alpha
+        if em is None and media is None and alpha is None:
+            return base
+        key = (base, id(em) if em is not None else None,
+               (media.inside, media.outside) if media else None, repr(alpha))
+        if key in self.material_variants:
+            return self.material_variants[key]
+        name = base if self._only_user(shape, base) else f"{base}__{shape.name or 'shape'}{index}"
+        self.material_variants[key] = name
+        pre = f"scene.materials.{name}."
+        if name != base:
+            self.diags.add("approximated", f"shape '{shape.name or index}': material '{base}' copied as '{name}' to "
+                           "carry the shape's emission, media or cut-out (LuxCore keeps them on materials)",
+                           None, "note", FMT)
+            self.material_body(name, self.scene.materials.get(base) or M.Diffuse())
+        what = f"shape '{shape.name or index}'"
+        if em is not None:
+            self.put(pre + "emission", self.value(em.radiance, what, "1"))
+            gain = em.scale
+            if gain != 1.0:
+                self.put(pre + "emission.gain", nums((gain,) * 3))
+            if em.power is not None:
+                # L = colour*gain*P*eff/(Y*pi*A): pbrt-v4's power definition (semantics.py)
+                self.put(pre + "emission.power", num(em.power))
+                self.put(pre + "emission.efficiency", "1")
+            if em.two_sided:
+                self.warn("approximated", f"{what}: two-sided emission is one-sided in LuxCore")
+            if em.filename:
+                self.warn("dropped", f"{what}: an emission image is not written")
+        if media is not None:
+            if media.inside:
+                self.put(pre + "volume.interior", quote(media.inside))
+            if media.outside:
+                self.put(pre + "volume.exterior", quote(media.outside))
+        if alpha is not None:
+            self.put(pre + "transparency", self.value(alpha, what, "1"))
+        return name
+
+    def _only_user(self, shape, base) -> bool:
+        users = [s for s in self.scene.all_shapes() if s.material == base]
+        # every shape of this material carries the same extras: put them on the material itself
+        return all(s.media == shape.media and s.emission is shape.emission and repr(s.alpha) == repr(shape.alpha)
+                   for s in users)
+
+    # ---------------------------------------------------------------- shapes
+    def mesh_of(self, shape: S.Shape) -> S.MeshData | None:
+        if isinstance(shape, S.TriangleMesh):
+            return shape.mesh
+        if isinstance(shape, (S.Rectangle, S.Cube)):
+            self.diags.add("approximated", f"shape '{shape.name}': {type(shape).__name__} written as a triangle mesh",
+                           None, "note", FMT)
+            return primitive_mesh(shape)
+        if isinstance(shape, S.Sphere):
+            self.diags.add("approximated", f"shape '{shape.name}': sphere written as a triangle mesh "
+                           "(LuxCore has no analytic sphere)", None, "note", FMT)
+            return tessellate_sphere(shape.radius)
+        if isinstance(shape, S.Disk):
+            self.diags.add("approximated", f"shape '{shape.name}': disk written as a triangle mesh", None, "note", FMT)
+            return tessellate_disk(shape.radius, shape.inner_radius, shape.height)
+        if isinstance(shape, S.SubdivisionSurface):
+            self.warn("approximated", f"shape '{shape.name}': subdivision surface written as its control mesh")
+            return shape.mesh
+        self.warn("dropped", f"shape '{shape.name}': {type(shape).__name__} {getattr(shape, 'type', '')} "
+                  "is not written")
+        return None
+
+    def ply_for(self, shape: S.Shape, mesh: S.MeshData, label: str) -> str:
+        key = (id(mesh), shape.reverse_orientation)
+        if key in self.mesh_files:
+            return self.mesh_files[key]
+        mesh.load()
+        idx = np.asarray(mesh.indices)
+        if shape.reverse_orientation:
+            idx = idx[:, ::-1]  # LuxCore has no reverse-orientation flag: flip the winding
+        uvs = None
+        if mesh.uvs is not None:
+            uvs = np.array(mesh.uvs, dtype=np.float64)
+            uvs[:, 1] = 1.0 - uvs[:, 1]  # LuxCore v = 0 is the top row
+        rel = self.out.unique(f"meshes/{_safe(label)}.ply")
+        write_ply(self.out.path(rel), mesh.positions, idx, mesh.normals, uvs, uv_names=("s", "t"))
+        self.mesh_files[key] = rel
+        return rel
+
+    def shapes(self) -> None:
+        entries = [(s, np.asarray(s.transform)) for s in self.scene.shapes]
+        if self.scene.instances:
+            self.diags.add("approximated", f"{len(self.scene.instances)} instances expanded into objects "
+                           "(they share their PLY files)", None, "note", FMT)
+        if any(not s.name for s in self.scene.all_shapes()):
+            self.diags.add("approximated", "unnamed shapes are named after their position (shapeN)", None, "note", FMT)
+        for inst in self.scene.instances:
+            g = self.scene.groups.get(inst.group)
+            if g is None:
+                self.warn("undefined-reference", f"instance of undefined group '{inst.group}' is dropped")
+                continue
+            for s in g.shapes:
+                entries.append((s, np.asarray(inst.transform) @ np.asarray(s.transform)))
+        used: set[str] = set()
+        for i, (shape, xf) in enumerate(entries):
+            if shape.transform_end is not None:
+                self.warn("dropped", f"shape '{shape.name}': motion blur is not written")
+            mesh = self.mesh_of(shape)
+            if mesh is None:
+                continue
+            name = _safe(shape.name) or f"shape{i}"
+            if name in used:
+                name = f"{name}_{i}"
+            used.add(name)
+            mat = self.variant(shape, i)
+            pre = f"scene.objects.{name}."
+            # objects after every texture and material line, as LuxCore's own files
+            # are laid out (definitions before their users)
+            self.object_lines.append(f"{pre}ply = {quote(self.ply_for(shape, mesh, name))}")
+            self.object_lines.append(f"{pre}material = {quote(mat)}")
+            if not np.allclose(xf, np.eye(4)):
+                self.object_lines.append(f"{pre}transformation = "
+                                         f"{nums(np.asarray(xf, dtype=np.float64).T.reshape(-1))}")
+
+    # ---------------------------------------------------------------- lights
+    def lights(self) -> None:
+        for i, light in enumerate(self.scene.lights):
+            name = _safe(light.name) or f"light{i}"
+            pre = f"scene.lights.{name}."
+            m = np.asarray(light.transform, dtype=np.float64)
+            what = f"light '{name}'"
+            if light.scale != 1.0:
+                self.diags.add("approximated", f"{what}: scale {light.scale:g} folded into its colour", None,
+                               "note", FMT)
+            if isinstance(light, L.PointLight):
+                self.put(pre + "type", '"point"')
+                self.put(pre + "position", nums(m[:3, 3]))
+                # slg/lights/pointlight.cpp: the intensity is gain*color/(4 pi)
+                self.put(pre + "color", self.spectrum(light.intensity, what, light.scale * 4.0 * math.pi))
+                self._power(pre, light)
+            elif isinstance(light, L.SpotLight):
+                self.put(pre + "type", '"spot"')
+                self.put(pre + "position", nums(m[:3, 3]))
+                self.put(pre + "target", nums(m[:3, 3] + m[:3, 2]))
+                self.diags.add("approximated", f"{what}: written as position and target (a rotation about "
+                               "its axis does not matter and is not kept)", None, "note", FMT)
+                self.put(pre + "coneangle", num(light.cone_angle))
+                self.put(pre + "conedeltaangle", num(light.cone_delta))
+                self.put(pre + "color", self.spectrum(light.intensity, what, light.scale))
+                if light.falloff != "quartic":
+                    self.warn("approximated", f"{what}: {light.falloff} spot falloff written as LuxCore's")
+                self._power(pre, light)
+            elif isinstance(light, L.DistantLight):
+                self.put(pre + "type", '"sharpdistant"')
+                d = m[:3, 2] / np.linalg.norm(m[:3, 2])
+                self.put(pre + "direction", nums(d))
+                self.diags.add("approximated", f"{what}: written as a direction (a rotation about it does not "
+                               "matter and is not kept)", None, "note", FMT)
+                self.put(pre + "color", self.spectrum(light.irradiance, what, light.scale))
+                if light.power is not None:
+                    self.warn("approximated", f"{what}: a distant light's power is written as its colour")
+            elif isinstance(light, L.EnvironmentLight):
+                self.environment(pre, light, what)
+            elif isinstance(light, L.SunLight):
+                self.put(pre + "type", '"sun"')
+                self.put(pre + "dir", nums(light.direction))
+                self.put(pre + "turbidity", num(light.turbidity))
+                self.put(pre + "relsize", num(light.size))
+                from ...assets.sky import LUXCORE_SKY2_SCALE  # the sun shares sky2's units (read.py)
+                self.put(pre + "gain", self.spectrum(light.params.get("luxcore:gain", 1.0), what,
+                                                     light.scale / LUXCORE_SKY2_SCALE))
+                if light.model != "luxcore":  # slg/lights/sunlight.cpp is not the Hosek-Wilkie sun
+                    self.warn("approximated", f"{what}: a {light.model} sun written as LuxCore's sun")
+            elif isinstance(light, L.SkyLight):
+                self.put(pre + "type", '"sky2"')
+                self.put(pre + "dir", nums(light.direction))
+                self.put(pre + "turbidity", num(light.turbidity))
+                self.put(pre + "groundalbedo", self.spectrum(light.albedo, what))
+                # canonical units are Mitsuba 3's sunsky; sky2's are LUXCORE_SKY2_SCALE times more
+                from ...assets.sky import LUXCORE_SKY2_SCALE
+                self.put(pre + "gain", self.spectrum(light.params.get("luxcore:gain", 1.0), what,
+                                                     light.scale / LUXCORE_SKY2_SCALE))
+                if light.below_horizon == "black" and "luxcore:ground.color" not in light.params:
+                    self.warn("approximated", f"{what}: a sky black below the horizon written as sky2, "
+                              "which continues the horizon there")
+                if "luxcore:ground.color" in light.params:
+                    self.put(pre + "ground.enable", "1")
+                    self.put(pre + "ground.color", self.spectrum(light.params["luxcore:ground.color"], what))
+                    self.put(pre + "ground.autoscale", "1" if light.params.get("luxcore:ground.autoscale", True)
+                             else "0")
+                if light.model != "hosek-wilkie":
+                    self.warn("approximated", f"{what}: a {light.model} sky written as LuxCore's sky2")
+            elif isinstance(light, L.UnknownLight) and light.source_format == "luxcore":
+                self.put(pre + "type", quote(light.type))
+                for k in sorted(light.params):
+                    self.put(pre + k, " ".join(light.params[k]))
+                continue
+            else:
+                self.warn("dropped", f"{what}: {type(light).__name__} has no LuxCore equivalent")
+                continue
+            # an environment map's orientation (LuxCore's equirect frame is the
+            # canonical one, FORMAT-FACTS); sun and sky take world directions
+            if isinstance(light, L.EnvironmentLight) and light.filename and not np.allclose(m, np.eye(4)):
+                self.put(pre + "transformation", nums(m.T.reshape(-1)))
+
+    def _power(self, pre: str, light: L.Light) -> None:
+        if light.power is not None:
+            self.put(pre + "power", num(light.power))
+            self.put(pre + "efficiency", "1")
+
+    def environment(self, pre: str, light: L.EnvironmentLight, what: str) -> None:
+        if light.filename is None:
+            self.put(pre + "type", '"constantinfinite"')
+            self.put(pre + "color", self.spectrum(light.radiance, what, light.scale))
+            return
+        self.put(pre + "type", '"infinite"')
+        if light.mapping == "equal-area":
+            from ...assets.envmap import equal_area_to_equirect
+            from ...assets.images import read_image, write_image
+            src = light.filename if os.path.isabs(light.filename) else os.path.join(self.scene.base_dir,
+                                                                                   light.filename)
+            img = equal_area_to_equirect(read_image(src))
+            rel = self.out.unique(f"textures/{os.path.splitext(os.path.basename(light.filename))[0]}-equirect.exr")
+            write_image(self.out.path(rel), img)
+            self.diags.add("asset", f"{what}: equal-area map resampled to equirect for LuxCore", None, "note", FMT)
+            self.put(pre + "file", quote(rel))
+            gamma = 1.0
+        else:
+            self.put(pre + "file", quote(self.copy_file(light.filename, "textures")))
+            gamma, exact = sem.gamma_of_encoding(light.encoding)
+            if not exact:
+                self.warn("approximated", f"{what}: sRGB environment map written with gamma 2.2")
+        # LuxCore's infinite gamma defaults to 2.2 even for EXR: always write it (FORMAT-FACTS)
+        self.put(pre + "gamma", num(gamma))
+        self.put(pre + "gain", self.spectrum(light.radiance, what, light.scale))
+
+    # ---------------------------------------------------------------- all
+    def run(self) -> None:
+        self.lines_before: list[str] = []
+        self.object_lines: list[str] = []
+        self.camera()
+        self.media()
+        self.textures()
+        self.materials()
+        self.shapes()
+        self.lights()
+        if not self.scene.lights and not any(s.emission for s in self.scene.all_shapes()):
+            self.diags.add("unsupported", "the scene has no light; LuxCore will refuse to render it",
+                           None, "warning", FMT)
+        scn = "# written by sceneport\n" + "\n".join(self.lines_before + self.lines + self.object_lines) + "\n"
+        self.out.write_text(self.stem + ".scn", scn)
+        self.out.write_text(self.main_name, self.cfg())
+
+
+def _material_order(scene: Scene) -> list[str]:
+    """Materials after those they refer to (mix, twosided)."""
+    order: list[str] = []
+    seen: set[str] = set()
+
+    def visit(n: str) -> None:
+        if n in seen or n not in scene.materials:
+            return
+        seen.add(n)
+        m = scene.materials[n]
+        refs = list(m.materials) if isinstance(m, M.Mix) else \
+            [m.front] + ([m.back] if m.back else []) if isinstance(m, M.TwoSided) else []
+        for r in refs:
+            visit(r)
+        order.append(n)
+    for n in sorted(scene.materials):
+        visit(n)
+    return order
+
+
+def _scaled(v, s):
+    if not isinstance(s, (int, float)) or s == 1.0:
+        return v
+    if isinstance(v, (int, float)):
+        return v * s
+    if isinstance(v, RGB):
+        return v.scaled(s)
+    return v
+
+
+def _is_zero(v) -> bool:
+    return (isinstance(v, (int, float)) and v == 0) or (isinstance(v, RGB) and v == RGB(0, 0, 0))
+
+
+def _safe(name: str) -> str:
+    """A name LuxCore accepts as one property-name component."""
+    return "".join(c if c.isalnum() or c in "_-" else "_" for c in name or "")
+
+
+def tessellate_sphere(radius: float, n_theta: int = 48, n_phi: int = 96) -> S.MeshData:
+    """A UV sphere with outward normals and pbrt's (u, v) = (phi/2pi, theta/pi from -z)."""
+    th = np.linspace(0, math.pi, n_theta + 1)
+    ph = np.linspace(0, 2 * math.pi, n_phi + 1)
+    T_, P_ = np.meshgrid(th, ph, indexing="ij")
+    nrm = np.stack([np.sin(T_) * np.cos(P_), np.sin(T_) * np.sin(P_), np.cos(T_)], -1).reshape(-1, 3)
+    uv = np.stack([P_ / (2 * math.pi), 1 - T_ / math.pi], -1).reshape(-1, 2)
+    idx = []
+    w = n_phi + 1
+    for i in range(n_theta):
+        for j in range(n_phi):
+            a, b, c, d = i * w + j, i * w + j + 1, (i + 1) * w + j, (i + 1) * w + j + 1
+            if i != 0:
+                idx.append((a, c, b))
+            if i != n_theta - 1:
+                idx.append((b, c, d))
+    return S.MeshData(nrm * radius, np.array(idx), nrm, uv)
+
+
+def tessellate_disk(radius: float, inner: float, height: float, n: int = 96) -> S.MeshData:
+    ph = np.linspace(0, 2 * math.pi, n + 1)
+    outer = np.stack([radius * np.cos(ph), radius * np.sin(ph), np.full_like(ph, height)], -1)
+    inn = np.stack([inner * np.cos(ph), inner * np.sin(ph), np.full_like(ph, height)], -1)
+    pos = np.concatenate([outer, inn])
+    idx = []
+    for j in range(n):
+        a, b, c, d = j, j + 1, n + 1 + j, n + 2 + j
+        idx += [(a, b, d), (a, d, c)]  # counter-clockwise seen from +z: normal +z
+    nrm = np.tile([0.0, 0.0, 1.0], (len(pos), 1))
+    return S.MeshData(pos, np.array(idx), nrm, None)
+
+
+def write(scene: Scene, out: Output, diagnostics: Diagnostics, main_name: str = "scene.cfg") -> str:
+    if not main_name.endswith(".cfg"):
+        main_name = os.path.splitext(main_name)[0] + ".cfg"
+    _Writer(scene, out, diagnostics, main_name).run()
+    return main_name

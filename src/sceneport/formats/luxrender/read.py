@@ -1,0 +1,1213 @@
+"""LuxRender v1 `.lxs` reader: directives -> the canonical Scene.
+
+The syntax is pbrt's (see `syntax.py`); the semantics and defaults are
+LuxRender v1's own, checked in its source (LuxRender/Lux on GitHub; file
+names are given next to each fact). Whatever is not consumed is reported as
+`unused-parameter` with its location, by the parser's `looked_up` flags.
+
+Conventions applied here (see FORMAT-FACTS.md):
+- Camera: LuxRender's LookAt (luxrays transform.cpp) builds camera +x as
+  ``cross(dir, up)``, pbrt's as ``cross(up, dir)``; the raster mapping is
+  pbrt's (core/camera.cpp). So the canonical camera-to-world is the inverse
+  of the CTM built with LuxRender's LookAt, and a screen window mirrored in x
+  or y is folded into the transform.
+- Field of view: LuxRender v1's default screen window is +-1 along the
+  shorter image axis (cameras/perspective.cpp), so `fov` is along the
+  smaller axis (ParseLXS differs: FORMAT-FACTS).
+- Roughness: `uroughness`/`vroughness` are kept as alphas (Schlick with
+  r = u*v equals GGX with alpha^2 = r, so isotropic u = alpha).
+- Image textures: v = 0 is the top row (as in LuxCore and ParseLXS); the
+  flip to the canonical bottom-left origin goes into the uv mapping
+  (``sv' = -sv, dv' = 1 - dv``). LuxRender v1: core/texture.cpp
+  UVMapping2D::Map has no flip and core/imagereader.cpp none either (read,
+  not rendered: there is no LuxRender v1 here).
+- Light power: area, point and spot lights with ``power * efficacy > 0`` are
+  scaled by ``P*eff / (k * Y(L))`` (lights/area.cpp: k = pi*A); the model's
+  `power` is ``P*eff`` and the colour is divided by its luminance, so that
+  the model's rule (passes/power.py: ``power / (k)``) gives the same light.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+from ...diagnostics import Diagnostics, SceneError, SourceLoc
+from ...scene import camera as cam
+from ...scene import lights as L
+from ...scene import materials as M
+from ...scene import media as MD
+from ...scene import shapes as S
+from ...scene import textures as T
+from ...scene.scene import Scene
+from ...scene.spectra import RGB, Blackbody, NamedSpectrum, SampledSpectrum, blackbody_peak_over_luminance
+from ..pbrt import transforms as X
+from ..pbrt.parser import Directive, Param, ParamSet
+from .syntax import LxsParser
+
+FORMAT = "luxrender"
+
+# LuxRender metal presets (materials/metal.cpp IORFromName) -> pbrt-v4 names.
+METAL_PRESETS = {"aluminium": "Al", "silver": "Ag", "gold": "Au", "copper": "Cu"}
+METAL_NAMES = {v: k for k, v in METAL_PRESETS.items()}
+
+# Kept verbatim as `Unknown` materials, so that the .lxs writer writes them
+# back; other targets report what they lose.
+# imagemap "filtertype" (textures/imagemap.cpp) -> the model's filter names.
+FILTERS = {"nearest": "point", "bilinear": "bilinear", "mipmap_trilinear": "trilinear", "mipmap_ewa": "ewa"}
+
+KEPT_MATERIALS = {"shinymetal", "carpaint", "velvet", "cloth", "scatter", "layered", "glossytranslucent",
+                  "glossycoating"}
+
+
+def rgb_luminance(c: RGB) -> float:
+    """LuxRender's RGBColor::Y() weights (core/color.h, sRGB primaries)."""
+    return 0.212671 * c.r + 0.715160 * c.g + 0.072169 * c.b
+
+
+def linear_tonemap_factor(params: dict) -> float:
+    """The scale of LuxRender's linear tone map (tonemaps/lineartonemap.h:
+    exposure / fstop^2 * sensitivity * 0.65 / 10 * (118/255)^gamma), from
+    the fleximage parameters "linear_*" and "gamma"."""
+    sens = float(params.get("linear_sensitivity", 100.0))
+    exposure = float(params.get("linear_exposure", 1.0 / 1000.0))
+    fstop = float(params.get("linear_fstop", 2.8))
+    gamma = float(params.get("gamma", 2.2))
+    return exposure / (fstop * fstop) * sens * 0.65 / 10.0 * (118.0 / 255.0) ** gamma
+
+
+def lux_look_at(eye, target, up) -> np.ndarray:
+    """LuxRender's LookAt (luxrays core/geometry/transform.cpp): world-to-
+    camera with camera +x = cross(dir, up): pbrt's with x negated."""
+    return np.diag([-1.0, 1.0, 1.0, 1.0]) @ X.look_at(eye, target, up)
+
+
+@dataclass
+class _GState:
+    ctm: list
+    reverse: bool = False
+    material: str | None = None
+    area_light: tuple | None = None  # (ParamSet, Directive)
+    interior: str | None = None
+    exterior: str | None = None
+    light_group: str = "default"
+
+    def copy(self) -> "_GState":
+        return replace(self, ctm=[m.copy() for m in self.ctm])
+
+
+@dataclass
+class _Fresnel:
+    """A LuxRender fresnel texture (textures/fresnelcolor.cpp, fresnelname.cpp)."""
+
+    kind: str  # "color" (a reflectance), "metal" (a preset name), "ior" (a constant index)
+    value: object = None
+    params: dict = field(default_factory=dict)
+
+
+class _Reader:
+    def __init__(self, path: str, diags: Diagnostics):
+        self.path = path
+        self.diags = diags
+        self.scene = Scene(base_dir=os.path.dirname(os.path.abspath(path)), source_format=FORMAT)
+        o = self.scene.options
+        # LuxRender v1 defaults when a directive is absent: fleximage 800x600
+        # (film/fleximage.cpp), gaussian filter width 2 alpha 2, path maxdepth 16.
+        o.film = cam.Film(width=800, height=600, filename="luxout")
+        o.filter = cam.PixelFilter("gaussian", (2.0, 2.0), sigma=0.5)
+        o.sampler = cam.Sampler("sobol", 16)
+        o.integrator = cam.Integrator("path", 16)
+        o.camera = cam.Camera(fov=90.0, fov_axis="smaller")
+        self.gs = _GState(ctm=[np.eye(4), np.eye(4)])
+        self.stack: list[tuple[str, _GState, Directive]] = []
+        self.named_cs: dict[str, list] = {}
+        self.tex_keys: dict[tuple[str, str], str] = {}
+        self.fresnel: dict[str, _Fresnel] = {}
+        self.volume_ior: dict[str, float] = {}
+        self.anon = 0
+        self.group: S.ObjectGroup | None = None
+        self.in_world = False
+        self.motion: tuple[list, list, Directive] | None = None  # (times, transforms, directive)
+        self.glass2_shapes: list[S.Shape] = []
+        self.glass2_materials: set[str] = set()
+        self.halt_spp = False  # Film "haltspp" decides the samples per pixel over the Sampler's
+
+    # ---------------------------------------------------------------- helpers
+
+    def warn(self, code, message, loc, severity="warning"):
+        self.diags.add(code, message, loc, severity, (FORMAT,))
+
+    def _apply(self, m):
+        if self.motion is not None:
+            self.motion[1].append(m)
+            return
+        self.gs.ctm = [c @ m for c in self.gs.ctm]
+
+    def _transforms(self):
+        m0, m1 = self.gs.ctm
+        return m0.copy(), (None if np.array_equal(m0, m1) else m1.copy())
+
+    def _resolve(self, fn):
+        return fn if os.path.isabs(fn) else os.path.join(self.scene.base_dir, fn)
+
+    def colour(self, p: Param):
+        if p.type == "color":
+            v = p.values
+            if len(v) != 3:
+                raise SceneError(f"parameter {p.decl}: expected 3 values, got {len(v)}", p.loc)
+            return RGB(float(v[0]), float(v[1]), float(v[2]))
+        if p.type == "float":
+            if len(p.values) != 1:
+                raise SceneError(f"parameter {p.decl}: expected one value, got {len(p.values)}", p.loc)
+            return float(p.values[0])
+        raise SceneError(f"parameter {p.decl}: expected a color", p.loc)
+
+    def tex_key(self, name, kind, p):
+        key = self.tex_keys.get((kind, name))
+        if key is None:
+            raise SceneError(f"undefined {'float' if kind == 'float' else 'color'} texture '{name}'", p.loc)
+        return key
+
+    def value(self, ps: ParamSet, name, default, kind="spectrum"):
+        """A material/texture parameter: "color"/"float" value or "texture"."""
+        types = ("float", "texture") if kind == "float" else ("color", "texture", "float")
+        p = ps.find(name, types)
+        if p is None:
+            return default
+        if p.type == "texture":
+            if len(p.values) != 1:
+                raise SceneError(f"parameter {p.decl}: expected one texture name", p.loc)
+            return T.TextureRef(self.tex_key(p.values[0], kind, p))
+        if kind == "float":
+            if len(p.values) != 1:
+                raise SceneError(f"parameter {p.decl}: expected one value, got {len(p.values)}", p.loc)
+            return float(p.values[0])
+        return self.colour(p)
+
+    def roughness(self, ps, default) -> M.Roughness:
+        u = self.value(ps, "uroughness", default, "float")
+        v = self.value(ps, "vroughness", default, "float")
+        return M.Roughness(u, v, "ggx")
+
+    def _named(self, ps: ParamSet, name: str, d: Directive) -> str:
+        n = ps.string(name)
+        if n is None:
+            raise SceneError(f"material \"{d.args[0]}\": needs \"string {name}\"", d.loc)
+        if n not in self.scene.materials:
+            raise SceneError(f"material \"{n}\" (in \"string {name}\") is not defined", ps.find(name).loc)
+        return n
+
+    # -------------------------------------------------------------- materials
+
+    def material(self, mtype: str, ps: ParamSet, name: str, d: Directive) -> M.Material:
+        v = self.value
+        base = dict(name=name, bump=v(ps, "bumpmap", None, "float"))
+        ps.float("bumpmapsampledistance")  # numerical detail of LuxRender's bump (core/material.cpp)
+        if mtype == "matte":  # materials/matte.cpp: Kd 0.9, sigma 0
+            return M.Diffuse(**base, reflectance=v(ps, "Kd", RGB(0.9, 0.9, 0.9)), sigma=v(ps, "sigma", 0.0, "float"))
+        if mtype in ("glossy", "glossy_lossy", "substrate", "plastic"):
+            # materials/glossy2.cpp ("glossy") and glossy.cpp (its old names):
+            # Kd, Ks 1, uroughness/vroughness 0.1; index > 0 replaces Ks by
+            # the Fresnel reflectance of that index.
+            if mtype != "glossy":
+                self.warn("deprecated", f"material \"{mtype}\" is LuxRender's old name of glossy", d.loc, "note")
+            ks = v(ps, "Ks", RGB(1.0, 1.0, 1.0))
+            index = v(ps, "index", 0.0, "float")
+            eta = 1.5
+            if isinstance(index, T.TextureRef):
+                self.warn("approximated", "glossy \"index\" texture: read as index 1.5", d.loc)
+            elif index > 0:
+                eta, ks = index, ((index - 1) / (index + 1)) ** 2
+            for absorb in ("d", "Ka"):
+                p = ps.find(absorb, ("float", "color", "texture"))
+                if p is not None and not (p.type != "texture" and np.all(np.asarray(p.values, dtype=float) == 0)):
+                    self.warn("dropped", f"glossy absorption \"{absorb}\" is not kept by the model", p.loc)
+            mb = ps.find("multibounce", ("bool",))
+            if mb is not None and mb.values[0]:
+                self.warn("dropped", "glossy \"multibounce\" is not kept by the model", mb.loc)
+            ps.bool("separable")
+            sigma = v(ps, "sigma", 0.0, "float")
+            if sigma != 0.0:
+                self.warn("dropped", "glossy Oren-Nayar \"sigma\" is not kept by the model", d.loc)
+            return M.CoatedDiffuse(**base, diffuse=v(ps, "Kd", RGB(1.0, 1.0, 1.0)), specular=ks, eta=eta,
+                                   roughness=self.roughness(ps, 0.1), thickness=0.0, model="ashikhmin-shirley")
+        if mtype in ("glass", "roughglass", "glass2"):
+            # glass.cpp / roughglass.cpp: Kr, Kt 1, index 1.5; roughglass
+            # roughness 0.001; glass2 takes its index from the Interior volume.
+            rough = self.roughness(ps, 0.001) if mtype == "roughglass" else M.Roughness()
+            cauchy = v(ps, "cauchyb", 0.0, "float")
+            if cauchy != 0.0:
+                self.warn("approximated", "glass dispersion (\"cauchyb\") is not kept; index only", d.loc)
+            self._thin_film(ps, d)
+            ps.bool("dispersion")
+            if mtype == "glass2":
+                self.glass2_materials.add(name)
+                return M.Dielectric(**base, eta=1.0, thin=ps.bool("architectural", False))
+            return M.Dielectric(**base, eta=v(ps, "index", 1.5, "float"), roughness=rough,
+                                thin=ps.bool("architectural", False),
+                                reflectance=v(ps, "Kr", 1.0), transmittance=v(ps, "Kt", 1.0))
+        if mtype == "mirror":  # mirror.cpp: Kr 1
+            self._thin_film(ps, d)
+            return M.Conductor(**base, reflectance=v(ps, "Kr", RGB(1.0, 1.0, 1.0)))
+        if mtype == "metal":  # metal.cpp: "name" preset (default aluminium) or nk "filename"
+            name_p = ps.find("filename", ("string",)) or ps.find("name", ("string",))
+            metal = name_p.values[0] if name_p is not None else "aluminium"
+            rough = self.roughness(ps, 0.1)
+            if metal in METAL_PRESETS:
+                el = METAL_PRESETS[metal]
+                return M.Conductor(**base, eta=NamedSpectrum(f"metal-{el}-eta"), k=NamedSpectrum(f"metal-{el}-k"),
+                                   roughness=rough)
+            eta_k = self._nk_file(metal, name_p)
+            if eta_k is None:
+                self.warn("approximated", f"metal \"{metal}\" is neither a LuxRender preset nor a readable nk file; "
+                          "LuxRender uses aluminium", name_p.loc if name_p else d.loc)
+                return M.Conductor(**base, eta=NamedSpectrum("metal-Al-eta"), k=NamedSpectrum("metal-Al-k"),
+                                   roughness=rough)
+            return M.Conductor(**base, eta=eta_k[0], k=eta_k[1], roughness=rough)
+        if mtype == "metal2":  # metal2.cpp: a fresnel texture (default a constant index 5)
+            rough = self.roughness(ps, 0.1)
+            p = ps.find("fresnel", ("texture", "float"))
+            if p is None or p.type == "float":
+                n = 5.0 if p is None else float(p.values[0])
+                return M.Conductor(**base, eta=n, k=0.0, roughness=rough)
+            fr = self.fresnel.get(p.values[0])
+            if fr is None:
+                raise SceneError(f"undefined fresnel texture '{p.values[0]}'", p.loc)
+            if fr.kind == "color":
+                return M.Conductor(**base, reflectance=fr.value, roughness=rough)
+            if fr.kind == "metal":
+                return M.Conductor(**base, eta=fr.value[0], k=fr.value[1], roughness=rough)
+            return M.Conductor(**base, eta=fr.value, k=0.0, roughness=rough)
+        if mtype == "mattetranslucent":  # mattetranslucent.cpp: Kr, Kt 1, sigma 0
+            if v(ps, "sigma", 0.0, "float") != 0.0:
+                self.warn("dropped", "mattetranslucent Oren-Nayar \"sigma\" is not kept by the model", d.loc)
+            if ps.bool("energyconserving", False):
+                self.warn("approximated", "mattetranslucent \"energyconserving\" is not kept", d.loc)
+            return M.DiffuseTransmission(**base, reflectance=v(ps, "Kr", RGB(1.0, 1.0, 1.0)),
+                                         transmittance=v(ps, "Kt", RGB(1.0, 1.0, 1.0)))
+        if mtype == "mix":  # mixmaterial.cpp: amount (0.5) weights namedmaterial2
+            a = self._named(ps, "namedmaterial1", d)
+            b = self._named(ps, "namedmaterial2", d)
+            return M.Mix(**base, materials=(a, b), amount=v(ps, "amount", 0.5, "float"))
+        if mtype == "doubleside":  # doubleside.cpp
+            front = self._named(ps, "frontnamedmaterial", d)
+            back = self._named(ps, "backnamedmaterial", d) if ps.has("backnamedmaterial") else None
+            ps.bool("usefrontforfront")
+            ps.bool("usefrontforback")
+            return M.TwoSided(**base, front=front, back=back)
+        if mtype in ("null", "none", ""):
+            return M.Interface(**base)
+        params = {}
+        for p in ps:
+            if not p.looked_up:
+                p.looked_up = True
+                params[f"{p.type} {p.name}"] = _plain(p.values)
+        if mtype not in KEPT_MATERIALS:
+            self.warn("unknown-type", f"material \"{mtype}\" is not a LuxRender v1 material; kept as unknown", d.loc)
+        return M.Unknown(**base, type=mtype, source_format=FORMAT, params=params)
+
+    def _thin_film(self, ps, d):
+        """glass.cpp, mirror.cpp, shinymetal.cpp: "film" (nm) and
+        "filmindex" add thin-film interference, which the model has not."""
+        if self.value(ps, "film", 0.0, "float") != 0.0:
+            self.warn("dropped", "thin film (\"film\") is not kept by the model", d.loc)
+        self.value(ps, "filmindex", None, "float")
+
+    def _nk_file(self, name, p):
+        """A LuxRender nk file: lines of ``wavelength n k`` (metal.cpp
+        IORFromFile; '#' comments). None when it is not one."""
+        full = self._resolve(name)
+        if not os.path.exists(full):
+            return None
+        try:
+            with open(full, encoding="utf-8") as f:
+                rows = [ln.split("#", 1)[0].split() for ln in f]
+            rows = [[float(x) for x in r] for r in rows if r]
+        except (OSError, ValueError):
+            return None
+        if not rows or any(len(r) != 3 for r in rows):
+            return None
+        self.scene.source_files.append(full)
+        wl = tuple(r[0] for r in rows)
+        return (SampledSpectrum(wl, tuple(r[1] for r in rows)), SampledSpectrum(wl, tuple(r[2] for r in rows)))
+
+    # --------------------------------------------------------------- textures
+
+    def texture(self, d: Directive):
+        name, kind, cls = d.args
+        ps = d.params
+        if kind == "fresnel":
+            self._fresnel(name, cls, ps, d)
+            return
+        if kind == "color":
+            kind = "spectrum"
+        if kind not in ("float", "spectrum"):
+            raise SceneError(f"Texture \"{name}\": type must be \"float\", \"color\" or \"fresnel\", got \"{d.args[1]}\"",
+                             d.loc)
+        key = name if not any(k[1] == name for k in self.tex_keys) else f"{name}@{kind}"
+        v = lambda n, dflt, k=kind: self.value(ps, n, dflt, k)  # noqa: E731
+        if cls == "imagemap":  # textures/imagemap.cpp: gamma 1, gain 1, filtertype bilinear
+            fn = ps.string("filename")
+            if fn is None:
+                raise SceneError(f"Texture \"{name}\": imagemap needs \"string filename\"", d.loc)
+            full = self._resolve(fn)
+            if not os.path.exists(full):
+                self.warn("missing-file", f"image texture file not found: '{fn}'", ps.find("filename").loc)
+            else:
+                self.scene.source_files.append(full)
+            gamma = ps.float("gamma", 1.0)
+            channel = ps.string("channel", "mean")
+            if kind == "float" and channel != "mean":
+                self.warn("approximated", f"imagemap channel \"{channel}\" is read as the mean", d.loc)
+            ps.int("discardmipmaps")
+            tex = T.ImageTexture(key, kind, filename=fn, encoding="linear" if gamma == 1.0 else f"gamma {gamma:g}",
+                                 mapping=self._mapping(ps, flip_v=True),
+                                 filter=FILTERS.get(ps.string("filtertype", "bilinear"), "bilinear"),
+                                 wrap=ps.string("wrap", "repeat"), scale=ps.float("gain", 1.0),
+                                 max_anisotropy=ps.float("maxanisotropy", 8.0))
+        elif cls == "constant":
+            tex = T.ConstantTexture(key, kind, value=v("value", 1.0))
+        elif cls == "scale":  # textures/scale.cpp: tex1 * tex2
+            tex = T.ScaleTexture(key, kind, tex=v("tex1", 1.0), scale=v("tex2", 1.0))
+        elif cls == "mix":  # textures/mix.cpp: amount weights tex2
+            tex = T.MixTexture(key, kind, tex1=v("tex1", 0.0), tex2=v("tex2", 1.0), amount=v("amount", 0.5, "float"))
+        elif cls == "checkerboard":
+            dim = ps.int("dimension", 2)
+            tex = T.CheckerboardTexture(key, kind, tex1=v("tex1", 1.0), tex2=v("tex2", 0.0), dimension=dim,
+                                        mapping=self._mapping(ps, flip_v=False))
+            ps.string("aamode")
+        elif cls == "blackbody":  # textures/blackbody.cpp; read as peak-normalised (not checked)
+            tex = T.ConstantTexture(key, kind, value=Blackbody(ps.float("temperature", 6500.0), "peak"))
+        else:
+            params = {}
+            for p in ps:
+                if not p.looked_up:
+                    p.looked_up = True
+                    params[f"{p.type} {p.name}"] = _plain(p.values)
+            tex = T.ProceduralTexture(key, kind, type=cls, source_format=FORMAT, params=params)
+        self.tex_keys[(kind, name)] = key
+        self.scene.textures[key] = tex
+
+    def _fresnel(self, name, cls, ps, d):
+        if cls == "fresnelcolor":  # textures/fresnelcolor.cpp: Kr 0.5
+            self.fresnel[name] = _Fresnel("color", self.value(ps, "Kr", RGB(0.5, 0.5, 0.5)))
+        elif cls in ("fresnelname", "preset"):
+            p = ps.find("filename", ("string",)) or ps.find("name", ("string",))
+            metal = p.values[0] if p is not None else "aluminium"
+            if metal in METAL_PRESETS:
+                el = METAL_PRESETS[metal]
+                self.fresnel[name] = _Fresnel("metal", (NamedSpectrum(f"metal-{el}-eta"), NamedSpectrum(f"metal-{el}-k")))
+            else:
+                nk = self._nk_file(metal, p)
+                if nk is None:
+                    self.warn("approximated", f"fresnel \"{metal}\" unreadable; aluminium used", d.loc)
+                    nk = (NamedSpectrum("metal-Al-eta"), NamedSpectrum("metal-Al-k"))
+                self.fresnel[name] = _Fresnel("metal", nk)
+        elif cls == "constant":
+            self.fresnel[name] = _Fresnel("ior", ps.float("value", 1.5))
+        else:
+            self.warn("unsupported", f"fresnel texture \"{cls}\" is read as index 1.5", d.loc)
+            for p in ps:
+                p.looked_up = True
+            self.fresnel[name] = _Fresnel("ior", 1.5)
+
+    def _mapping(self, ps: ParamSet, flip_v: bool) -> T.UVMapping:
+        kind = ps.string("mapping", "uv")
+        su, sv = ps.float("uscale", 1.0), ps.float("vscale", 1.0)
+        du, dv = ps.float("udelta", 0.0), ps.float("vdelta", 0.0)
+        if kind == "uv" and flip_v:
+            sv, dv = -sv, 1.0 - dv
+        m = T.UVMapping(kind=kind, su=su, sv=sv, du=du, dv=dv)
+        if kind == "planar":
+            for axis in ("v1", "v2"):
+                a = ps.vectors(axis, ("vector",), 3)
+                if a is not None:
+                    setattr(m, axis, tuple(float(x) for x in a[0]))
+        if kind != "uv":
+            m.transform = np.linalg.inv(self.gs.ctm[0])
+        return m
+
+    # ----------------------------------------------------------------- lights
+
+    def _emitted(self, ps: ParamSet, default_power: float, default_eff: float, what: str):
+        """(colour, scale, power) of a LuxRender light: L times gain, and
+        P*eff when both are > 0 (the colour then divided by its Y)."""
+        p = ps.find("L", ("color", "texture"))
+        le, extra = RGB(1.0, 1.0, 1.0), 1.0
+        if p is not None:
+            if p.type == "color":
+                le = self.colour(p)
+            else:
+                tex = self.scene.textures.get(self.tex_key(p.values[0], "spectrum", p))
+                if isinstance(tex, T.ConstantTexture) and not isinstance(tex.value, T.TextureRef):
+                    le = tex.value
+                else:
+                    self.warn("approximated", f"{what} \"L\" texture \"{p.values[0]}\" is not constant; white used", p.loc)
+        if isinstance(le, Blackbody):  # canonical light spectra are luminance-normalised (lights.py)
+            le, extra = Blackbody(le.kelvin, "luminance"), blackbody_peak_over_luminance(le.kelvin)
+        gain = ps.float("gain", 1.0)
+        power = ps.float("power", default_power) * ps.float("efficacy", default_eff)
+        if power > 0:
+            y = 1.0 if isinstance(le, Blackbody) else rgb_luminance(le) if isinstance(le, RGB) else float(le)
+            if y > 0:
+                le = le.scaled(1 / y) if isinstance(le, RGB) else (le if isinstance(le, Blackbody) else 1.0)
+                return le, gain, power
+        return le, gain * extra, None
+
+    def _drop(self, ps: ParamSet, names: tuple, d: Directive):
+        for n in names:
+            p = ps.find(n)
+            if p is not None:
+                self.warn("dropped", f"{d.args[0]} light \"{n}\" is not kept by the model", p.loc)
+
+    def light(self, d: Directive):
+        ltype = d.args[0]
+        ps = d.params
+        m0 = self.gs.ctm[0].copy()
+        ps.int("nsamples")  # a sampling hint, not a property of the light
+        if ltype == "point":  # lights/pointlight.cpp: from, power/efficacy 0
+            le, sc, pw = self._emitted(ps, 0.0, 0.0, "point light")
+            frm = ps.point3("from", np.zeros(3)) if ps.has("from") else np.zeros(3)
+            self._drop(ps, ("iesname", "mapname"), d)
+            self.scene.lights.append(L.PointLight(transform=m0 @ X.translate(*frm), intensity=le, scale=sc, power=pw))
+        elif ltype == "spot":  # lights/spot.cpp: cone 30, delta 5, from (0,0,0) to (0,0,1)
+            le, sc, pw = self._emitted(ps, 0.0, 0.0, "spot light")
+            frm = ps.point3("from", np.zeros(3)) if ps.has("from") else np.zeros(3)
+            to = ps.point3("to", np.array([0.0, 0.0, 1.0])) if ps.has("to") else np.array([0.0, 0.0, 1.0])
+            self.scene.lights.append(L.SpotLight(transform=m0 @ _frame_from(frm, to, d), intensity=le, scale=sc, power=pw,
+                                                 cone_angle=ps.float("coneangle", 30.0),
+                                                 cone_delta=ps.float("conedeltaangle", 5.0),
+                                                 falloff="quartic"))  # spot.cpp keeps pbrt-v1's quartic falloff
+        elif ltype == "distant":  # lights/distant.cpp: light travels from -> to
+            le, sc, _ = self._emitted(ps, 0.0, 0.0, "distant light")
+            frm = ps.point3("from", np.zeros(3)) if ps.has("from") else np.zeros(3)
+            to = ps.point3("to", np.array([0.0, 0.0, 1.0])) if ps.has("to") else np.array([0.0, 0.0, 1.0])
+            theta = ps.float("theta", 0.0)
+            if theta:
+                self.warn("approximated", "distant light \"theta\" (a cone of directions) is read as 0", d.loc)
+            self.scene.lights.append(L.DistantLight(transform=m0 @ _frame_from(frm, to, d), irradiance=le, scale=sc))
+        elif ltype in ("infinite", "infinitesample"):  # lights/infinite.cpp: gamma 1, gain 1
+            p = ps.find("L", ("color",))
+            le = self.colour(p) if p is not None else RGB(1.0, 1.0, 1.0)
+            fn = ps.string("mapname")
+            mapping = ps.string("mapping", "latlong")
+            if fn and mapping != "latlong":
+                self.warn("unsupported", f"infinite light mapping \"{mapping}\" is read as latlong", d.loc)
+            if fn:
+                full = self._resolve(fn)
+                if os.path.exists(full):
+                    self.scene.source_files.append(full)
+                else:
+                    self.warn("missing-file", f"environment map not found: '{fn}'", ps.find("mapname").loc)
+            gamma = ps.float("gamma", 1.0)
+            self.scene.lights.append(L.EnvironmentLight(transform=m0, radiance=le, scale=ps.float("gain", 1.0),
+                                                        filename=fn or None, mapping="equirect",
+                                                        encoding="linear" if gamma == 1.0 else f"gamma {gamma:g}"))
+        elif ltype in ("sun", "sky", "sky2", "sunsky", "sunsky2"):
+            self._sun_sky(ltype, ps, m0, d)
+        else:
+            params = {}
+            for p in ps:
+                if not p.looked_up:
+                    p.looked_up = True
+                    params[f"{p.type} {p.name}"] = _plain(p.values)
+            self.warn("unknown-type", f"light \"{ltype}\" has no canonical type; kept as unknown", d.loc)
+            self.scene.lights.append(L.UnknownLight(transform=m0, type=ltype, source_format=FORMAT, params=params))
+
+    def _sun_sky(self, ltype, ps, m0, d):
+        """sun (lights/sun.cpp), sky (sky.cpp, Preetham), sky2 (sky2.cpp,
+        Hosek-Wilkie); sunsky and sunsky2 make a sun and a sky from one
+        parameter list (core/context.cpp). sundir points toward the sun."""
+        # sun.cpp defaults sundir to (0,0,-1), sky.cpp and sky2.cpp to (0,0,1);
+        # sunsky passes one list to both, so a missing sundir differs.
+        p = ps.find("sundir", ("vector",))
+        gain = ps.float("gain", 1.0)
+        turb = ps.float("turbidity", 2.0)
+
+        def world_dir(default):
+            v = np.asarray(p.values[:3], dtype=float) if p is not None else np.asarray(default, dtype=float)
+            w = m0[:3, :3] @ v
+            n = np.linalg.norm(w)
+            return tuple(float(x) for x in (w / n if n else w))
+
+        if ltype in ("sun", "sunsky", "sunsky2"):
+            default_dir = (0, 0, -1)  # sun.cpp, also inside sunsky (which gives the sky (0,0,1))
+            self.scene.lights.append(L.SunLight(transform=m0, scale=gain, direction=world_dir(default_dir),
+                                                turbidity=turb, size=ps.float("relsize", 1.0), model="preetham"))
+        if ltype in ("sky", "sky2", "sunsky", "sunsky2"):
+            extra = {}
+            if ltype in ("sky", "sunsky"):
+                for n in ("horizonbrightness", "horizonsize", "sunhalobrightness", "sunhalosize", "backscattering"):
+                    val = ps.float(n)
+                    if val is not None:
+                        extra[f"luxrender:{n}"] = val
+            model = "hosek-wilkie" if ltype in ("sky2", "sunsky2") else "preetham"
+            up = m0[:3, :3] @ np.array([0.0, 0.0, 1.0])
+            up = tuple(float(x) for x in up / (np.linalg.norm(up) or 1.0))
+            self.scene.lights.append(L.SkyLight(transform=m0, scale=gain, direction=world_dir((0, 0, 1)), turbidity=turb,
+                                                up=up, model=model, params=extra))
+
+    def area_emission(self, ps: ParamSet, d: Directive) -> L.AreaEmission:
+        if d.args[0] != "area":
+            raise SceneError(f"AreaLightSource: unknown type \"{d.args[0]}\" (LuxRender has \"area\")", d.loc)
+        ps.int("nsamples")
+        # lights/area.cpp: power 100, efficacy 17 by default.
+        le, sc, pw = self._emitted(ps, 100.0, 17.0, "area light")
+        for n in ("iesname", "mapname"):
+            p = ps.find(n, ("string",))
+            if p is not None:
+                self.warn("dropped", f"area light \"{n}\" (an emission profile) is not kept by the model", p.loc)
+        return L.AreaEmission(radiance=le, scale=sc, power=pw)
+
+    # ----------------------------------------------------------------- shapes
+
+    def shape(self, d: Directive, portal=False):
+        stype = d.args[0]
+        ps = d.params
+        m0, m1 = self._transforms()
+        common = dict(transform=m0, transform_end=m1, material=self.gs.material or self._default_material(),
+                      reverse_orientation=self.gs.reverse)
+        if self.gs.interior is not None or self.gs.exterior is not None:
+            common["media"] = S.MediumInterface(self.gs.interior, self.gs.exterior)
+        if self.gs.area_light is not None and not portal:
+            common["emission"] = self.area_emission(*self.gs.area_light)
+        ps.string("name")
+        if stype in ("trianglemesh", "mesh"):
+            shape = self._mesh(stype, ps, d, common)
+        elif stype == "plymesh":
+            fn = ps.string("filename")
+            if fn is None:
+                raise SceneError("plymesh: needs \"string filename\"", d.loc)
+            full = self._resolve(fn)
+            if not os.path.exists(full):
+                raise SceneError(f"plymesh: mesh file not found: '{fn}'", ps.find("filename").loc)
+            self.scene.source_files.append(full)
+            from ...assets.ply import read_ply
+            if ps.bool("smooth", False):
+                self.warn("dropped", "plymesh \"smooth\" (computed vertex normals) is not kept", d.loc, "note")
+            self._subdiv_params(ps, d)
+            shape = S.TriangleMesh(**common, mesh=S.MeshData(loader=lambda f=full: read_ply(f), source_file=fn,
+                                                             source_format="ply"))
+        elif stype == "sphere":
+            shape = S.Sphere(**common, radius=ps.float("radius", 1.0), z_min=ps.float("zmin"), z_max=ps.float("zmax"),
+                             phi_max=ps.float("phimax", 360.0))
+        elif stype == "disk":
+            shape = S.Disk(**common, radius=ps.float("radius", 1.0), inner_radius=ps.float("innerradius", 0.0),
+                           height=ps.float("height", 0.0), phi_max=ps.float("phimax", 360.0))
+        elif stype == "cylinder":
+            shape = S.Cylinder(**common, radius=ps.float("radius", 1.0), z_min=ps.float("zmin", -1.0),
+                               z_max=ps.float("zmax", 1.0), phi_max=ps.float("phimax", 360.0))
+        elif stype == "loopsubdiv":  # shapes/loopsubdiv.cpp: nlevels 3
+            idx, pts = ps.ints("indices"), ps.vectors("P", ("point",), 3)
+            if idx is None or pts is None:
+                raise SceneError("loopsubdiv: needs \"integer indices\" and \"point P\"", d.loc)
+            shape = S.SubdivisionSurface(**common, mesh=S.MeshData(pts, _tri_indices(idx, len(pts), d)),
+                                         levels=ps.int("nlevels", 3))
+        else:
+            params = {}
+            for p in ps:
+                if not p.looked_up:
+                    p.looked_up = True
+                    params[f"{p.type} {p.name}"] = _plain(p.values)
+            self.warn("unknown-type", f"shape \"{stype}\" has no canonical type; kept as unknown", d.loc)
+            shape = S.UnknownShape(**common, type=stype, source_format=FORMAT, params=params)
+        if portal:
+            self.warn("dropped", "PortalShape (a sampling portal for the environment light) is not kept", d.loc, "note")
+            return
+        if shape.material in self.glass2_materials and shape.media is not None:
+            self.glass2_shapes.append(shape)
+        (self.group.shapes if self.group is not None else self.scene.shapes).append(shape)
+
+    def _default_material(self) -> str:
+        """A shape without a material gets a default matte (core/context.cpp
+        Shape: MakeMaterial("matte"), so Kd 0.9)."""
+        name = "luxrender-default"
+        if name not in self.scene.materials:
+            self.scene.materials[name] = M.Diffuse(name=name, reflectance=RGB(0.9, 0.9, 0.9))
+        return name
+
+    def _mesh(self, stype, ps, d, common):
+        """shapes/mesh.cpp: "triindices" (trianglemesh also "indices") and
+        "quadindices" (split along 0-2), P, N, uv."""
+        pts = ps.vectors("P", ("point",), 3)
+        if pts is None:
+            raise SceneError(f"{stype}: needs \"point P\"", d.loc)
+        tris = ps.ints("triindices")
+        if tris is None:
+            tris = ps.ints("indices")
+        quads = ps.ints("quadindices")
+        parts = []
+        if tris is not None:
+            parts.append(_tri_indices(tris, len(pts), d))
+        if quads is not None:
+            if quads.size % 4:
+                raise SceneError(f"{stype}: {quads.size} quad indices is not a multiple of 4", d.loc)
+            q = quads.reshape(-1, 4)
+            parts.append(_tri_indices(np.concatenate([q[:, [0, 1, 2]], q[:, [0, 2, 3]]]).ravel(), len(pts), d))
+        if not parts:
+            if len(pts) != 3:
+                raise SceneError(f"{stype}: needs \"integer indices\" (or triindices/quadindices)", d.loc)
+            parts.append(np.arange(3).reshape(1, 3))
+        normals = ps.vectors("N", ("normal",), 3)
+        uv = None
+        for n in ("uv", "st"):
+            p = ps.find(n, ("float",))
+            if p is not None:
+                a = np.asarray(p.values, dtype=np.float64)
+                if a.size != 2 * len(pts):
+                    raise SceneError(f"parameter {p.decl}: {a.size} values for {len(pts)} points", p.loc)
+                uv = a.reshape(-1, 2)
+                break
+        if normals is not None and len(normals) != len(pts):
+            raise SceneError(f"{stype}: N has {len(normals)} entries for {len(pts)} points", d.loc)
+        ps.string("acceltype")
+        ps.string("tritype")
+        ps.string("quadtype")
+        ps.bool("generatetangents")
+        levels = self._subdiv_params(ps, d)
+        mesh = S.MeshData(pts, np.concatenate(parts), normals, uv)
+        if levels:
+            return S.SubdivisionSurface(**common, mesh=mesh, levels=levels)
+        return S.TriangleMesh(**common, mesh=mesh)
+
+    def _subdiv_params(self, ps, d) -> int:
+        """The mesh subdivision of shapes/mesh.cpp (loop scheme); displacement
+        maps are not kept."""
+        levels = ps.int("nsubdivlevels", 0)
+        scheme = ps.string("subdivscheme", "loop")
+        if levels and scheme != "loop":
+            self.warn("approximated", f"subdivision scheme \"{scheme}\" read as loop", d.loc)
+        if ps.has("displacementmap"):
+            self.warn("dropped", "mesh \"displacementmap\" is not kept by the model", ps.find("displacementmap").loc)
+        for n in ("dmscale", "dmoffset"):
+            ps.float(n)
+        for n in ("dmnormalsmooth", "dmsharpboundary", "dmnormalsplit"):
+            ps.bool(n)
+        return levels
+
+    # ------------------------------------------------------------ render opts
+
+    def camera(self, d: Directive):
+        ps = d.params
+        ctype = d.args[0]
+        try:
+            cam_to_world = np.linalg.inv(self.gs.ctm[0])
+        except np.linalg.LinAlgError:
+            raise SceneError("Camera: the current transform is singular", d.loc) from None
+        self.named_cs["camera"] = [self.gs.ctm[0].copy(), self.gs.ctm[1].copy()]
+        c = cam.Camera(fov=90.0, fov_axis="smaller", medium=self.gs.exterior)
+        c.shutter_open = ps.float("shutteropen", 0.0)
+        c.shutter_close = ps.float("shutterclose", 1.0)
+        c.near_clip = ps.float("hither")
+        c.far_clip = ps.float("yon")
+        sw = ps.floats("screenwindow")
+        if sw is not None:
+            if len(sw) != 4:
+                raise SceneError("Camera: \"float screenwindow\" needs 4 values", ps.find("screenwindow").loc)
+            x0, x1, y0, y1 = (float(v) for v in sw)
+            # A mirrored window is a mirrored camera: fold it into the transform.
+            if x0 > x1:
+                cam_to_world = cam_to_world @ np.diag([-1.0, 1.0, 1.0, 1.0])
+                x0, x1 = -x0, -x1
+            if y0 > y1:
+                cam_to_world = cam_to_world @ np.diag([1.0, -1.0, 1.0, 1.0])
+                y0, y1 = -y0, -y1
+            c.screen_window = (x0, x1, y0, y1)
+        c.frame_aspect_ratio = ps.float("frameaspectratio")
+        c.transform = cam_to_world
+        if ctype in ("perspective", "orthographic"):
+            c.projection = ctype
+            c.lens_radius = ps.float("lensradius", 0.0)
+            c.focus_distance = ps.float("focaldistance", 1e30)
+            if ctype == "perspective":
+                c.fov = ps.float("fov", 90.0)
+            if ps.bool("autofocus", False):
+                self.warn("dropped", "camera \"autofocus\" is not kept by the model", d.loc)
+            for n in ("blades", "power"):
+                ps.int(n)
+            for n in ("distribution", "shutterdistribution"):
+                ps.string(n)
+        elif ctype == "environment":
+            c.projection = "spherical"
+            c.params["mapping"] = "equirect"
+        elif ctype == "realistic":
+            c.projection = "realistic"
+            for p in ps:
+                if not p.looked_up:
+                    p.looked_up = True
+                    c.params[f"luxrender:{p.type} {p.name}"] = _plain(p.values)
+        else:
+            raise SceneError(f"Camera: unknown type \"{ctype}\"", d.loc)
+        self.scene.options.camera = c
+
+    def film(self, d: Directive):
+        ps = d.params
+        f = self.scene.options.film
+        if d.args[0] != "fleximage":
+            self.warn("approximated", f"film \"{d.args[0]}\" read as fleximage", d.loc)
+        f.width = ps.int("xresolution", 800)
+        f.height = ps.int("yresolution", 600)
+        f.filename = ps.string("filename", "luxout")
+        crop = ps.floats("cropwindow")
+        if crop is not None and len(crop) == 4:
+            f.crop = tuple(float(x) for x in crop)
+        spp = ps.int("haltspp")
+        if spp is not None and spp > 0:
+            self.scene.options.sampler.spp = spp
+            self.halt_spp = True
+        halttime = ps.int("halttime")
+        if halttime:
+            self.scene.options.params["luxrender:halttime"] = halttime
+        # Tone mapping and display gamma: kept for the .lxs writer; the model's
+        # film is linear, so other targets write linear pixel values.
+        kernel = ps.string("tonemapkernel", "autolinear")
+        kept = {"tonemapkernel": kernel}
+        for p in ps:
+            if p.name.startswith(kernel + "_") or p.name in ("gamma", "cameraresponse"):
+                p.looked_up = True
+                kept[p.name] = _plain(p.values)[0] if len(p.values) == 1 else _plain(p.values)
+        for k, val in sorted(kept.items()):
+            f.params[f"luxrender:{k}"] = val
+        if kernel == "linear":
+            f.exposure = linear_tonemap_factor(kept)
+        if kernel != "linear":
+            self.warn("approximated", f"tone mapping \"{kernel}\" is kept for LuxRender only; other targets get linear "
+                      "values", ps.find("tonemapkernel").loc if ps.has("tonemapkernel") else d.loc, "note")
+
+    def pixel_filter(self, d: Directive):
+        # filters/*.cpp (pbrt-v1's): xwidth/ywidth are radii; box 0.5,
+        # others 2, sinc 4; gaussian alpha 2; mitchell B = C = 1/3.
+        ps = d.params
+        kind = d.args[0]
+        dflt = {"box": 0.5, "sinc": 4.0}.get(kind, 2.0)
+        radius = (ps.float("xwidth", dflt), ps.float("ywidth", dflt))
+        pf = cam.PixelFilter({"sinc": "lanczos"}.get(kind, kind), radius)
+        if kind == "gaussian":
+            pf.sigma = 1.0 / math.sqrt(2.0 * ps.float("alpha", 2.0))
+        elif kind == "mitchell":
+            pf.b, pf.c = ps.float("B", 1 / 3), ps.float("C", 1 / 3)
+            if ps.bool("supersample", False):
+                self.scene.options.params["luxrender:mitchell_supersample"] = True
+        elif kind == "sinc":
+            pf.tau = ps.float("tau", 3.0)
+        elif kind not in ("box", "triangle"):
+            self.warn("approximated", f"pixel filter \"{kind}\" read as gaussian", d.loc)
+            pf.kind = "gaussian"
+        self.scene.options.filter = pf
+
+    def sampler(self, d: Directive):
+        ps = d.params
+        kind = d.args[0]
+        s = self.scene.options.sampler
+        s.kind = {"random": "independent", "lowdiscrepancy": "sobol", "sobol": "sobol"}.get(kind, "independent")
+        if kind in ("metropolis", "erpt"):
+            s.params["luxrender:sampler"] = kind
+            for p in ps:
+                if not p.looked_up:
+                    p.looked_up = True
+                    s.params[f"luxrender:{p.type} {p.name}"] = _plain(p.values)
+            self.warn("approximated", f"sampler \"{kind}\" (Metropolis) is read as independent sampling", d.loc, "note")
+        elif kind not in ("random", "lowdiscrepancy", "sobol"):
+            self.warn("approximated", f"sampler \"{kind}\" read as independent", d.loc)
+        n = ps.int("pixelsamples")
+        xs, ys = ps.int("xsamples"), ps.int("ysamples")
+        if n is None and (xs or ys):
+            n = (xs or 1) * (ys or 1)
+        if n is not None and not self.halt_spp:
+            s.spp = n
+        ps.string("pixelsampler")
+        ps.bool("noiseaware")
+
+    def integrator(self, d: Directive):
+        ps = d.params
+        kind = d.args[0]
+        i = self.scene.options.integrator
+        if kind == "path":  # integrators/path.cpp: maxdepth 16
+            i.kind, i.max_depth = "path", ps.int("maxdepth", 16)
+            ps.bool("includeenvironment")
+            ps.string("lightstrategy")
+            ps.string("rrstrategy")
+        elif kind == "bidirectional":  # integrators/bidirectional.cpp: eyedepth, lightdepth 8
+            i.kind, i.max_depth = "bdpt", ps.int("eyedepth", 8)
+            ps.int("lightdepth")
+            ps.string("lightstrategy")
+        elif kind == "directlighting":  # integrators/directlighting.cpp: maxdepth 5
+            i.kind, i.max_depth = "direct", ps.int("maxdepth", 5)
+            ps.string("lightstrategy")
+        else:
+            i.kind = {"sppm": "sppm"}.get(kind, "path")
+            i.params["luxrender:surfaceintegrator"] = kind
+            for p in ps:
+                if not p.looked_up:
+                    p.looked_up = True
+                    i.params[f"luxrender:{p.type} {p.name}"] = _plain(p.values)
+            self.warn("approximated", f"surface integrator \"{kind}\" read as {i.kind}", d.loc, "note")
+
+    def volume_integrator(self, d: Directive):
+        ps = d.params
+        i = self.scene.options.integrator
+        i.params["luxrender:volumeintegrator"] = d.args[0]
+        st = ps.float("stepsize")
+        if st is not None:
+            i.params["luxrender:volumeintegrator_stepsize"] = st
+        if d.args[0] in ("single", "emission", "multi") and i.kind == "path":
+            i.kind = "volpath"
+
+    def volume(self, d: Directive):
+        """MakeNamedVolume "name" "type": homogeneous (sigma_a, sigma_s, g
+        colours), clear (absorption); both with a "fresnel" index that glass2
+        uses (volumes/homogeneous.cpp, clear.cpp)."""
+        name, vtype = d.args[0], d.args[1]
+        ps = d.params
+        fr = ps.find("fresnel", ("float", "texture"))
+        if fr is not None:
+            if fr.type == "float":
+                self.volume_ior[name] = float(fr.values[0])
+            else:
+                t = self.fresnel.get(fr.values[0])
+                self.volume_ior[name] = float(t.value) if t is not None and t.kind == "ior" else 1.5
+                if t is None or t.kind != "ior":
+                    self.warn("approximated", f"volume \"{name}\" fresnel texture read as index 1.5", fr.loc)
+        else:
+            self.volume_ior[name] = 1.0002926  # volumes: fresnel defaults to air's index
+
+        def col(n, default):
+            p = ps.find(n, ("color", "texture", "float"))
+            if p is None:
+                return default
+            if p.type == "texture":
+                t = self.scene.textures.get(self.tex_key(p.values[0], "spectrum", p))
+                if isinstance(t, T.ConstantTexture):
+                    return t.value
+                self.warn("approximated", f"volume \"{n}\" texture is not constant; {default} used", p.loc)
+                return default
+            return self.colour(p)
+
+        common = dict(name=name, transform=self.gs.ctm[0].copy())
+        if vtype == "clear":
+            med = MD.HomogeneousMedium(**common, sigma_a=col("absorption", 0.0), sigma_s=0.0)
+        elif vtype == "homogeneous":
+            g = col("g", 0.0)
+            if isinstance(g, RGB):
+                if not (g.r == g.g == g.b):
+                    self.warn("approximated", "volume \"g\" per channel: the mean is used", d.loc)
+                g = (g.r + g.g + g.b) / 3
+            med = MD.HomogeneousMedium(**common, sigma_a=col("sigma_a", 1.0), sigma_s=col("sigma_s", 0.0), g=float(g))
+        else:
+            params = {}
+            for p in ps:
+                if not p.looked_up:
+                    p.looked_up = True
+                    params[f"{p.type} {p.name}"] = _plain(p.values)
+            self.warn("unknown-type", f"volume \"{vtype}\" has no canonical type; kept as unknown", d.loc)
+            med = MD.UnknownMedium(**common, type=vtype, source_format=FORMAT, params=params)
+        self.scene.media[name] = med
+
+    # ------------------------------------------------------------- the driver
+
+    def run(self, directives) -> Scene:
+        for d in directives:
+            getattr(self, "_d_" + d.name)(d)
+        if self.motion is not None:
+            raise SceneError("MotionBegin without MotionEnd", self.motion[2].loc)
+        if self.stack:
+            kind, _, d = self.stack[-1]
+            raise SceneError(f"{kind}Begin without a matching {kind}End", d.loc)
+        if self.group is not None:
+            raise SceneError("ObjectBegin without ObjectEnd", None)
+        if not self.in_world:
+            raise SceneError("no WorldBegin: the file has no scene description", SourceLoc(self.path))
+        self._glass2()
+        self._default_window()
+        return self.scene
+
+    def _default_window(self):
+        """A screen window equal to LuxRender's default for the film's aspect
+        ratio (cameras/perspective.cpp) is no window."""
+        c, f = self.scene.options.camera, self.scene.options.film
+        if c.screen_window is None:
+            return
+        frame = c.frame_aspect_ratio or f.width / f.height
+        default = (-frame, frame, -1.0, 1.0) if frame > 1 else (-1.0, 1.0, -1 / frame, 1 / frame)
+        if np.allclose(c.screen_window, default, rtol=1e-6, atol=1e-7):
+            c.screen_window = None
+
+    def _glass2(self):
+        """glass2 takes its index from the volumes on both sides (glass2.cpp)."""
+        done: dict[str, float] = {}
+        for s in self.glass2_shapes:
+            inside = self.volume_ior.get(s.media.inside or "", 1.0)
+            outside = self.volume_ior.get(s.media.outside or "", 1.0)
+            eta = inside / outside
+            mat = self.scene.materials[s.material]
+            if s.material in done and abs(done[s.material] - eta) > 1e-6:
+                self.diags.add("approximated", f"glass2 material \"{s.material}\" sits between volumes of different "
+                               f"indices; {done[s.material]:g} is used everywhere", None, "warning", (FORMAT,))
+                continue
+            done[s.material] = eta
+            mat.eta = eta
+
+    def _d_Include(self, d):
+        pass
+
+    def _d_SearchPath(self, d):
+        self.warn("unsupported", "SearchPath is not followed; files are looked up next to the scene", d.loc)
+
+    def _d_WorldBegin(self, d):
+        if self.in_world:
+            raise SceneError("WorldBegin inside the world block", d.loc)
+        self.in_world = True
+        self.gs.ctm = [np.eye(4), np.eye(4)]
+        self.named_cs["world"] = [np.eye(4), np.eye(4)]
+
+    def _d_WorldEnd(self, d):
+        pass
+
+    def _d_AttributeBegin(self, d):
+        self.stack.append(("Attribute", self.gs.copy(), d))
+
+    def _d_AttributeEnd(self, d):
+        if not self.stack or self.stack[-1][0] != "Attribute":
+            raise SceneError("AttributeEnd without a matching AttributeBegin", d.loc)
+        self.gs = self.stack.pop()[1]
+
+    def _d_TransformBegin(self, d):
+        self.stack.append(("Transform", self.gs.copy(), d))
+
+    def _d_TransformEnd(self, d):
+        if not self.stack or self.stack[-1][0] != "Transform":
+            raise SceneError("TransformEnd without a matching TransformBegin", d.loc)
+        self.gs.ctm = self.stack.pop()[1].ctm
+
+    def _d_Identity(self, d):
+        self.gs.ctm = [np.eye(4), np.eye(4)]
+
+    def _d_Translate(self, d):
+        self._apply(X.translate(*d.args))
+
+    def _d_Scale(self, d):
+        self._apply(X.scale(*d.args))
+
+    def _d_Rotate(self, d):
+        self._apply(X.rotate(*d.args))
+
+    def _d_LookAt(self, d):
+        try:
+            self._apply(lux_look_at(d.args[0:3], d.args[3:6], d.args[6:9]))
+        except ValueError as e:
+            raise SceneError(str(e), d.loc) from None
+
+    def _d_Transform(self, d):
+        m = X.from_pbrt_matrix(d.args[0])
+        if self.motion is not None:
+            self.motion[1].append(m)
+        else:
+            self.gs.ctm = [m.copy(), m.copy()]
+
+    def _d_ConcatTransform(self, d):
+        self._apply(X.from_pbrt_matrix(d.args[0]))
+
+    def _d_CoordinateSystem(self, d):
+        self.named_cs[d.args[0]] = [m.copy() for m in self.gs.ctm]
+
+    def _d_CoordSysTransform(self, d):
+        cs = self.named_cs.get(d.args[0])
+        if cs is None:
+            self.warn("undefined-reference", f"coordinate system \"{d.args[0]}\" is not defined; ignored", d.loc)
+            return
+        self.gs.ctm = [m.copy() for m in cs]
+
+    def _d_MotionBegin(self, d):
+        # core/context.cpp: the transforms of the block are keyframes at the
+        # given times, combined with the CTM at MotionEnd.
+        if self.motion is not None:
+            raise SceneError("MotionBegin inside a motion block", d.loc)
+        self.motion = (d.args[0], [], d)
+
+    def _d_MotionEnd(self, d):
+        if self.motion is None:
+            raise SceneError("MotionEnd without MotionBegin", d.loc)
+        times, mats, begin = self.motion
+        self.motion = None
+        if len(mats) != len(times) or len(times) < 1:
+            raise SceneError(f"motion block: {len(times)} times but {len(mats)} transforms", begin.loc)
+        if len(times) > 2:
+            self.warn("approximated", f"motion block with {len(times)} keyframes: first and last kept", begin.loc)
+        self.gs.ctm = [self.gs.ctm[0] @ mats[0], self.gs.ctm[1] @ mats[-1]]
+        self.scene.options.transform_times = (float(times[0]), float(times[-1]))
+
+    def _d_ReverseOrientation(self, d):
+        self.gs.reverse = not self.gs.reverse
+
+    def _render_option(self, d):
+        if self.in_world:
+            raise SceneError(f"{d.name} is not allowed inside the world block", d.loc)
+
+    def _d_Camera(self, d):
+        self._render_option(d)
+        self.camera(d)
+
+    def _d_Film(self, d):
+        self._render_option(d)
+        self.film(d)
+
+    def _d_PixelFilter(self, d):
+        self._render_option(d)
+        self.pixel_filter(d)
+
+    def _d_Sampler(self, d):
+        self._render_option(d)
+        self.sampler(d)
+
+    def _d_SurfaceIntegrator(self, d):
+        self._render_option(d)
+        self.integrator(d)
+
+    def _d_VolumeIntegrator(self, d):
+        self._render_option(d)
+        self.volume_integrator(d)
+
+    def _d_Accelerator(self, d):
+        self._render_option(d)
+        self.warn("dropped", f"Accelerator \"{d.args[0]}\" and its settings are not kept (a speed setting)", d.loc, "note")
+        for p in d.params:
+            p.looked_up = True
+
+    def _d_Renderer(self, d):
+        self._render_option(d)
+        self.scene.options.params["luxrender:renderer"] = d.args[0]
+        for p in d.params:
+            p.looked_up = True
+            self.scene.options.params[f"luxrender:renderer:{p.type} {p.name}"] = _plain(p.values)
+
+    def _d_MakeNamedVolume(self, d):
+        self.volume(d)
+
+    def _d_Volume(self, d):
+        self.warn("unsupported", f"Volume \"{d.args[0]}\" (a region volume) is not read", d.loc)
+        for p in d.params:
+            p.looked_up = True
+
+    def _d_Interior(self, d):
+        self._check_volume(d)
+        self.gs.interior = d.args[0] or None
+
+    def _d_Exterior(self, d):
+        self._check_volume(d)
+        self.gs.exterior = d.args[0] or None
+
+    def _check_volume(self, d):
+        if d.args[0] and d.args[0] not in self.scene.media:
+            raise SceneError(f"{d.name}: volume \"{d.args[0]}\" is not defined", d.loc)
+
+    def _d_LightGroup(self, d):
+        self.gs.light_group = d.args[0]
+        if d.args[0] != "default" and not self.scene.options.params.get("luxrender:lightgroups"):
+            self.scene.options.params["luxrender:lightgroups"] = True
+            self.warn("dropped", "light groups are not kept; every light renders in one image", d.loc, "note")
+
+    def _d_Texture(self, d):
+        self.texture(d)
+
+    def _d_Material(self, d):
+        self.anon += 1
+        name = f"material-{self.anon}"
+        self.scene.materials[name] = self.material(d.args[0], d.params, name, d)
+        self.gs.material = name
+
+    def _d_MakeNamedMaterial(self, d):
+        name = d.args[0]
+        mtype = d.params.string("type")
+        if mtype is None:
+            raise SceneError(f"MakeNamedMaterial \"{name}\": needs \"string type\"", d.loc)
+        if name in self.scene.materials:
+            self.warn("duplicate", f"material \"{name}\" redefined; the later definition is used", d.loc)
+        self.scene.materials[name] = self.material(mtype, d.params, name, d)
+
+    def _d_NamedMaterial(self, d):
+        if d.args[0] not in self.scene.materials:
+            raise SceneError(f"NamedMaterial: material \"{d.args[0]}\" is not defined", d.loc)
+        self.gs.material = d.args[0]
+
+    def _d_LightSource(self, d):
+        self.light(d)
+
+    def _d_AreaLightSource(self, d):
+        self.gs.area_light = (d.params, d)
+
+    def _d_Shape(self, d):
+        if not self.in_world:
+            raise SceneError("Shape before WorldBegin", d.loc)
+        self.shape(d)
+
+    def _d_PortalShape(self, d):
+        self.shape(d, portal=True)
+
+    def _d_PortalInstance(self, d):
+        self.warn("dropped", "PortalInstance is not kept", d.loc, "note")
+
+    def _d_MotionInstance(self, d):
+        self.warn("unsupported", "MotionInstance is not read", d.loc)
+
+    def _d_ObjectBegin(self, d):
+        if self.group is not None:
+            raise SceneError("ObjectBegin inside another ObjectBegin", d.loc)
+        self.stack.append(("Attribute", self.gs.copy(), d))
+        self.group = S.ObjectGroup(d.args[0])
+
+    def _d_ObjectEnd(self, d):
+        if self.group is None:
+            raise SceneError("ObjectEnd without ObjectBegin", d.loc)
+        if self.group.name in self.scene.groups:
+            self.warn("duplicate", f"object \"{self.group.name}\" redefined", d.loc)
+        self.scene.groups[self.group.name] = self.group
+        self.group = None
+        if not self.stack or self.stack[-1][0] != "Attribute":
+            raise SceneError("ObjectEnd does not close the block its ObjectBegin opened", d.loc)
+        self.gs = self.stack.pop()[1]
+
+    def _d_ObjectInstance(self, d):
+        if d.args[0] not in self.scene.groups:
+            raise SceneError(f"ObjectInstance: object \"{d.args[0]}\" is not defined", d.loc)
+        m0, m1 = self._transforms()
+        self.scene.instances.append(S.Instance(d.args[0], m0, transform_end=m1))
+
+
+def _frame_from(frm, to, d) -> np.ndarray:
+    """Light-to-light transform putting the origin at `frm` and +z toward `to`."""
+    frm, to = np.asarray(frm, dtype=float), np.asarray(to, dtype=float)
+    if np.linalg.norm(to - frm) == 0:
+        raise SceneError(f"{d.args[0]} light: \"from\" and \"to\" coincide", d.loc)
+    # pbrt's LookAt from->to gives world-to-light with +z along the direction.
+    up = np.array([0.0, 0.0, 1.0]) if abs((to - frm)[2]) < 0.999 * np.linalg.norm(to - frm) else np.array([0.0, 1.0, 0.0])
+    return np.linalg.inv(X.look_at(frm, to, up))
+
+
+def _tri_indices(idx, n_points, d):
+    if idx.size % 3:
+        raise SceneError(f"{d.args[0]}: {idx.size} indices is not a multiple of 3", d.loc)
+    if idx.size and (idx.min() < 0 or idx.max() >= n_points):
+        bad = int(idx.max()) if idx.max() >= n_points else int(idx.min())
+        raise SceneError(f"{d.args[0]}: index {bad} out of range for {n_points} points", d.loc)
+    return idx.reshape(-1, 3)
+
+
+def _plain(values):
+    return values.tolist() if isinstance(values, np.ndarray) else list(values)
+
+
+def read(path: str, diagnostics: Diagnostics | None = None) -> Scene:
+    """Read a LuxRender v1 `.lxs` file and the files it includes."""
+    diags = diagnostics if diagnostics is not None else Diagnostics()
+    parser = LxsParser(path)
+    directives = list(parser.directives())
+    scene = _Reader(path, diags).run(directives)
+    scene.source_files[:0] = parser.files
+    for p in parser.all_params:
+        if not p.looked_up:
+            diags.add("unused-parameter", f"parameter {p.decl} is not used by LuxRender v1", p.loc, "warning", (FORMAT,))
+    scene.diagnostics = diags
+    return scene

@@ -1,0 +1,67 @@
+"""Mesh passes: one mesh shared by several shapes is converted once.
+
+Writers key the mesh files they write by the `MeshData` object (the pbrt
+writer's ``mesh_files[id(mesh)]``), so two shapes holding two equal
+`MeshData` objects get two files. Readers make one `MeshData` per shape that
+names a file (a Mitsuba scene that uses ``mesh.serialized`` ten times makes
+ten). `share_meshes` makes shapes with the same mesh hold the same object:
+
+- an unloaded PLY mesh is the whole file: the same ``source_file`` is the
+  same mesh, and it stays unloaded (a writer may copy the file);
+- any other mesh is compared by content: a SHA-256 of its arrays (positions,
+  indices, normals, uvs, tangents, face_ids with their dtypes and shapes).
+  This loads it; the writer loads it anyway to convert it. An OBJ part or a
+  ``.serialized`` shape index is thus told apart from another part of the
+  same file by what it holds, without a key in the model.
+"""
+
+from __future__ import annotations
+
+import hashlib
+
+import numpy as np
+
+from ..diagnostics import Diagnostics
+from ..scene import shapes as S
+from ..scene.scene import Scene
+
+
+def mesh_key(mesh: S.MeshData) -> tuple:
+    if not mesh.loaded and mesh.source_file and mesh.source_format == "ply":
+        return ("ply-file", mesh.source_file)
+    h = hashlib.sha256()
+    for name in S.MeshData._FIELDS:
+        a = getattr(mesh, name)
+        if a is None:
+            h.update(f"{name}:none;".encode())
+            continue
+        a = np.ascontiguousarray(a)
+        h.update(f"{name}:{a.dtype.str}:{a.shape};".encode())
+        h.update(memoryview(a.reshape(-1).view(np.uint8)))
+    return ("content", h.hexdigest())
+
+
+def share_meshes(scene: Scene, diagnostics: Diagnostics) -> Scene:
+    """Shapes with equal meshes hold one `MeshData` object (in place; the
+    pipeline runs passes on a copy). A note says how many were merged."""
+    first: dict[tuple, S.MeshData] = {}
+    uses: dict[tuple, int] = {}
+    seen_ids: dict[int, tuple] = {}
+    for shape in scene.all_shapes():
+        if not isinstance(shape, S.TriangleMesh):
+            continue
+        mesh = shape.mesh
+        key = seen_ids.get(id(mesh))
+        if key is None:
+            key = mesh_key(mesh)
+            seen_ids[id(mesh)] = key
+        uses[key] = uses.get(key, 0) + 1
+        if key in first:
+            shape.mesh = first[key]
+        else:
+            first[key] = mesh
+    merged = sum(1 for k in first if uses[k] > 1)
+    if merged:
+        diagnostics.add("asset", f"{merged} mesh{'es' if merged > 1 else ''} shared by several shapes "
+                        "will be converted once", severity="note")
+    return scene
