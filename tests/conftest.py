@@ -32,3 +32,14 @@ def corpus_params(*formats: str):
 
 def entry_path(row: dict) -> Path:
     return CORPUS / row["path"] / row["entry"]
+
+
+def pytest_runtest_teardown(item):
+    """pyluxcore must never be imported into the test process: its wheel's
+    tbbmalloc_proxy replaces malloc/free on import, and a later free of memory
+    numpy, OpenEXR or Mitsuba allocated before aborts the whole run. Renders go
+    through sceneport.verify.luxcore_process (a child process)."""
+    import sys
+    if "pyluxcore" in sys.modules:
+        pytest.exit(f"{item.nodeid} imported pyluxcore into the test process; "
+                    "use sceneport.verify.luxcore_process", returncode=3)

@@ -166,63 +166,8 @@ def render_rs_pbrt(
 
 # ---------------------------------------------------------------- scene preparation
 
-_DIRECTIVE = r"(?=^[ \t]*[A-Z][A-Za-z]+\b|\Z)"  # the start of the next directive line
-
-
-def _statement(text: str, name: str) -> re.Match | None:
-    return re.search(rf"^[ \t]*{name}\b.*?{_DIRECTIVE}", text, re.M | re.S)
-
-
-def _uncomment(stmt: str) -> str:
-    return re.sub(r"#[^\n]*", "", stmt)
-
-
-def _int_param(stmt: str, name: str) -> int | None:
-    m = re.search(rf'"integer\s+{name}"\s*\[?\s*(-?\d+)', stmt)
-    return int(m.group(1)) if m else None
-
-
-def _drop_param(stmt: str, name: str) -> str:
-    return re.sub(rf'"\w+\s+{name}"\s*(\[[^\]]*\]|"[^"]*"|[-+.\deE]+)', "", stmt)
-
-
-def set_film_and_sampler(text: str, width: int = 48, spp: int = 16, sampler: str | None = None) -> str:
-    """Rewrite a pbrt-v3 scene's Film to ``width`` pixels wide (same aspect ratio) and its
-    Sampler to ``spp`` samples (optionally another sampler type). Missing Film or Sampler
-    statements are added before WorldBegin (rs_pbrt defaults: 1280x720, halton 16 spp).
-    Every new statement is on a line of its own, as rs_pbrt requires."""
-    world = re.search(r"^[ \t]*WorldBegin\b", text, re.M)
-    assert world, "no WorldBegin"
-    head, rest = text[: world.start()], text[world.start():]
-
-    film = _statement(head, "Film")
-    xres, yres = 1280, 720
-    film_params = _uncomment(film.group(0)) if film else ""
-    if film:
-        xres = _int_param(film_params, "xresolution") or xres
-        yres = _int_param(film_params, "yresolution") or yres
-    height = max(1, round(width * yres / xres))
-    new_film = f'Film "image" "integer xresolution" [{width}] "integer yresolution" [{height}]'
-    if film:
-        kept = _drop_param(_drop_param(film_params, "xresolution"), "yresolution")
-        kept = re.sub(r'^[ \t]*Film\s+"[^"]*"', "", kept.strip()).strip()
-        head = head[: film.start()] + new_film + (" " + " ".join(kept.split()) if kept else "") \
-            + "\n" + head[film.end():]
-    else:
-        head += new_film + "\n"
-
-    samp = _statement(head, "Sampler")
-    name = sampler or (re.match(r'[ \t]*Sampler\s+"([^"]+)"', samp.group(0)).group(1) if samp else "halton")
-    if name == "stratified":  # stratified ignores pixelsamples and -s
-        n = max(1, round(spp ** 0.5))
-        new_samp = f'Sampler "stratified" "integer xsamples" [{n}] "integer ysamples" [{n}]'
-    else:
-        new_samp = f'Sampler "{name}" "integer pixelsamples" [{spp}]'
-    if samp:
-        head = head[: samp.start()] + new_samp + "\n" + head[samp.end():]
-    else:
-        head += new_samp + "\n"
-    return head + rest
+# The Film/Sampler rewrite is the one `sceneport verify` uses.
+from sceneport.verify.rs_pbrt import set_film_and_sampler  # noqa: E402
 
 
 def shrink_pbrt_scene(src_dir: Path, entry: str, dst_dir: Path, width: int = 48, spp: int = 16,

@@ -306,13 +306,14 @@ np.save(out, a.reshape(h, w, 3)[::-1])  # GetOutputFloat rows are bottom-up
 """
 
 
-@pytest.mark.xfail(strict=False, reason="measured: the LuxCore writer (formats/luxcore/write.py, another "
-                   "engineer's, in progress) writes a grey radiance as `color = \"1\"`, which pyluxcore 2.11 "
-                   "rejects: 'Wrong number of arguments in the color definition'")
 def test_sample_renders_with_luxcore(tmp_path):
     """The render harness was checked by hand on a hand-written .cfg/.scn. pyluxcore
-    runs in a subprocess: with a Python log callback it aborts the interpreter at exit."""
-    pytest.importorskip("pyluxcore")
+    runs in a subprocess: with a Python log callback it aborts the interpreter at exit
+    (and its tbbmalloc_proxy aborts a process that uses numpy first: never import it here)."""
+    from sceneport.verify import luxcore_process
+    why = luxcore_process.unavailable()
+    if why:
+        pytest.skip(why)
     from sceneport.formats import FORMATS, _load
     _load()
     if "luxcore" not in FORMATS or FORMATS["luxcore"].write is None:

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from test_pbrt_errors import run_cli
+from cli_errors import convert_bad, run_cli
 
 CFG = "film.width = 32\nfilm.height = 32\nscene.file = s.scn\n"
 HEAD = "scene.camera.lookat.orig = 0 -5 0\nscene.camera.lookat.target = 0 0 0\n"
@@ -38,15 +38,7 @@ CASES = [
 
 @pytest.mark.parametrize("scn,expected", [c[1:] for c in CASES], ids=[c[0] for c in CASES])
 def test_bad_scene_gives_one_located_error(tmp_path, scn, expected):
-    (tmp_path / "s.cfg").write_text(CFG)
-    (tmp_path / "s.scn").write_text(scn)
-    out = tmp_path / "out"
-    code, stdout, stderr = run_cli("convert", "s.cfg", "-t", "pbrt-v4", "-o", out, cwd=tmp_path)
-    assert code == 1, (stdout, stderr)
-    assert "Traceback" not in stderr
-    assert not out.exists(), "no output folder is left behind"
-    lines = [ln for ln in stderr.splitlines() if ln.strip()]
-    assert lines == [expected]
+    assert convert_bad(tmp_path, {"s.cfg": CFG, "s.scn": scn}, entry="s.cfg") == expected
 
 
 def test_missing_scene_file(tmp_path):

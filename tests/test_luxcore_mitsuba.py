@@ -84,9 +84,13 @@ def render_mitsuba(xml, out_npy, spp, seed=0) -> np.ndarray:
 
 
 LUXCORE_TO_MITSUBA_GAPS = {
-    "luxcore/media__media": "2.1x noise, Mitsuba 2x brighter (mean 0.16 vs 0.08): the world-default "
-                            "volume (scene.world.volume.default) and the camera volume are not rendered alike; "
-                            "not understood yet",
+    # Was 2.1x noise, Mitsuba 2x brighter: LuxCore scattered once only
+    # (multiscattering 0, its default; slg/volumes/homogenous.cpp), now
+    # rendered multiply on both sides. Measured after (48 px, 16 spp): 0.95x
+    # noise, Mitsuba still 21% brighter (mean 0.144 vs 0.118): not understood
+    # yet (path depth counting of volume events is a suspect).
+    "luxcore/media__media": "0.95x noise but Mitsuba 21% brighter (mean 0.144 vs 0.118) once both scatter "
+                            "multiply; the rest is not understood yet",
     "luxcore/sky__sky2": "the Mitsuba 3 writer writes the sun and the sky as two environment emitters, "
                          "which Mitsuba 3 refuses ('Only one environment emitter can be specified per scene')",
 }
@@ -112,6 +116,10 @@ def test_luxcore_scene_in_mitsuba3_renders_like_luxcore(row, tmp_path):
     scene = small(sceneport.read(entry_path(row)), WIDTH, SPP)
     # LuxCore's variance clamping darkens by design; Mitsuba has none
     scene.options.params.pop("luxcore:path.clamping.variance.maxvalue", None)
+    # LuxCore's single scattering (its media default, announced by the reader)
+    # has no Mitsuba equivalent: both render multiple scattering
+    for medium in scene.media.values():
+        medium.single_scattering = False
     lux_a, _ = render_luxcore(scene, tmp_path / "lux-a", WIDTH, SPP, seed=1)
     lux_b, _ = render_luxcore(scene, tmp_path / "lux-b", WIDTH, SPP, seed=2)
     out = sceneport.write(scene, tmp_path / "mi", "mitsuba-3")

@@ -111,3 +111,56 @@ def test_camera_is_mirrored_into_the_canonical_frame(tmp_path):
     # LuxCore's image right is cross(dir, up) = (0,1,0)x(0,0,1) = +x world
     assert np.allclose(cam.transform[:3, 0], [1, 0, 0]) and np.allclose(cam.transform[:3, 2], [0, 1, 0])
     assert (cam.fov, cam.fov_axis) == (40, "larger")  # LuxCore's fov is along the longer axis
+
+
+def _read_scn(tmp_path, scn: str):
+    (tmp_path / "t.scn").write_text(scn)
+    (tmp_path / "t.cfg").write_text("film.width = 8\nfilm.height = 8\nscene.file = t.scn\n")
+    return sceneport.read(tmp_path / "t.cfg")
+
+
+@pytest.mark.parametrize("ground", [False, True])
+def test_sky2_and_sun_read_in_canonical_units(ground, tmp_path):
+    """sky2 and sun radiance are Mitsuba 3 sunsky's times LUXCORE_SKY2_SCALE
+    (measured, assets/sky.py): a grey gain g reads as scale g x that; sky2
+    without its ground continues the horizon below it; the sun is LuxCore's
+    own model, not Hosek-Wilkie's. Written back, the gains are g again."""
+    from sceneport.assets.sky import LUXCORE_SKY2_SCALE
+    from sceneport.scene import lights as L
+    scn = ("scene.lights.sky.type = sky2\nscene.lights.sky.dir = 0 0.6 0.8\nscene.lights.sky.gain = 2 2 2\n"
+           "scene.lights.sun.type = sun\nscene.lights.sun.dir = 0 0.6 0.8\nscene.lights.sun.gain = 2 2 2\n")
+    if ground:
+        scn += "scene.lights.sky.ground.enable = 1\nscene.lights.sky.ground.color = 0.5 0.4 0.3\n"
+    scene = _read_scn(tmp_path, scn)
+    sky = next(x for x in scene.lights if isinstance(x, L.SkyLight))
+    sun = next(x for x in scene.lights if isinstance(x, L.SunLight))
+    assert math.isclose(sky.scale, 2 * LUXCORE_SKY2_SCALE) and math.isclose(sun.scale, 2 * LUXCORE_SKY2_SCALE)
+    assert sun.model == "luxcore" and sky.model == "hosek-wilkie"
+    assert sky.below_horizon == ("black" if ground else "horizon")
+    assert "luxcore:gain" not in sky.params and not sun.params
+    assert scene.options.film.exposure == 1.0
+    out = sceneport.write(scene, tmp_path / "out", "luxcore")
+    text = open(out.main_file[:-4] + ".scn").read()
+    for name in ("sky", "sun"):
+        line = next(ln for ln in text.splitlines() if ln.startswith(f"scene.lights.{name}.gain"))
+        assert [float(x) for x in line.split("=")[1].split()] == pytest.approx([2, 2, 2])
+
+
+def test_single_scattering_volume_is_announced_and_kept(tmp_path):
+    """LuxCore's homogeneous volume scatters once only unless multiscattering
+    is on (slg/volumes/homogenous.cpp): read as `single_scattering` with a
+    warning (other renderers scatter multiply), written back as it was."""
+    base = ("scene.volumes.v.type = homogeneous\nscene.volumes.v.scattering = 0.5 0.5 0.5\n"
+            "scene.materials.m.type = null\nscene.materials.m.volume.interior = v\n"
+            "scene.shapes.s.type = inlinedmesh\nscene.shapes.s.vertices = 0 0 0 1 0 0 0 1 0\n"
+            "scene.shapes.s.faces = 0 1 2\nscene.objects.s.shape = s\nscene.objects.s.material = m\n")
+    for ms, single in (("", True), ("scene.volumes.v.multiscattering = 1\n", False)):
+        d = tmp_path / ("single" if single else "multi")
+        d.mkdir()
+        scene = _read_scn(d, base + ms)
+        assert scene.media["v"].single_scattering is single
+        warned = [x for x in scene.diagnostics if x.code == "approximated" and "scatters only once" in x.message]
+        assert bool(warned) is single
+        out = sceneport.write(scene, d / "out", "luxcore")
+        text = open(out.main_file[:-4] + ".scn").read()
+        assert f"scene.volumes.v.multiscattering = {0 if single else 1}" in text

@@ -27,15 +27,12 @@ WIDTH, SPP = 48, 16
 
 # Measured (err / noise at 48 px, 16 spp); the reason is in the note.
 KNOWN_GAPS = {
-    # LuxCore renders small, finely tessellated emitting spheres as lights that
-    # its direct-light sampling misses: the floor of killeroo-simple is lit by
-    # fireflies only. Measured: the same sphere scaled 3x and 10x at equal power
-    # lights the floor (0.005 -> 0.03 -> 0.18 clamped mean), and a 6x12
-    # tessellation works where 12x24 and 48x96 do not. Not understood yet.
-    "pbrt-v4-scenes/killeroo-simple": "24x noise, mean 0.005 vs 0.120: small sphere light (see above)",
-    "pbrt-v4-scenes/veach-mis": "2.1x noise, mean 0.090 vs 0.187: small sphere lights (see above)",
-    "bitterli/veach-mis.pbrt-v4": "1.3x noise but mean 0.175 vs 0.245: small sphere lights (see above)",
-    "bitterli/volumetric-caustic.pbrt-v4": "4.4x noise, mean 0.117 vs 0.316: a caustic through glass into a "
+    # (killeroo-simple 24x, pbrt-v4 veach-mis 2.1x and Bitterli veach-mis 1.3x
+    # were sphere lights LuxCore did not sample: fixed in the writer, see
+    # test_tessellated_sphere_light_lights_the_floor)
+    # was 4.4x noise, mean 0.117: LuxCore's single scattering (now written
+    # as multiscattering 1, test_scattering_medium_in_luxcore_scatters_multiply)
+    "bitterli/volumetric-caustic.pbrt-v4": "0.94x noise but mean 0.250 vs 0.316: a caustic through glass into a "
                                            "medium, which a 16-spp path tracer does not find (pbrt used bdpt)",
     "pbrt-v4-scenes/caustic-glass": "2.5x noise, mean 0.113 vs 0.123: the caustic of a spot light through glass "
                                     "cannot be path traced (pbrt used bdpt)",
@@ -347,3 +344,73 @@ def test_point_and_spot_intensity_match_pbrt(light, tmp_path):
     assert np.allclose(got, expected, rtol=0.02)
     back = sceneport.read(out.main_file)  # and the reader reads I back
     assert np.allclose(back.lights[0].intensity.as_tuple(), (2, 1, 0.5), rtol=1e-6)
+
+
+_SPHERE_LIGHT_PBRT = """LookAt 3 0 10  0 0 0  0 0 1
+Camera "perspective" "float fov" [ 1 ]
+Film "rgb" "integer xresolution" [ 4 ] "integer yresolution" [ 4 ] "string filename" "s.exr"
+Sampler "independent" "integer pixelsamples" [ 16 ]
+WorldBegin
+AttributeBegin
+Translate 0 0 5
+AreaLightSource "diffuse" "rgb L" [ 10 10 10 ]
+Material "diffuse" "rgb reflectance" [ 0 0 0 ]
+Shape "sphere" "float radius" [ 1 ]
+AttributeEnd
+Material "diffuse" "rgb reflectance" [ 0.5 0.5 0.5 ]
+Shape "trianglemesh" "integer indices" [ 0 1 2 0 2 3 ] "point3 P" [ -10 -10 0 10 -10 0 10 10 0 -10 10 0 ]
+"""
+
+
+def test_tessellated_sphere_light_lights_the_floor(tmp_path):
+    """A pbrt sphere light (radius 1, L = 10, 5 above a floor of albedo 0.5),
+    written as a LuxCore mesh of thousands of triangles: the floor below
+    shows albedo x L x (r/d)^2 = 0.2 (a sphere's irradiance is pi L
+    sin^2(alpha)). LuxCore samples a mesh of more than 24 triangles as a
+    light only with emission.directlightsampling.type ENABLED
+    (slg/lights/trianglelight.cpp); before the writer set it, this floor was
+    black but for fireflies (killeroo-simple 24x too dark)."""
+    lux = require_pyluxcore()
+    (tmp_path / "s.pbrt").write_text(_SPHERE_LIGHT_PBRT)
+    out = sceneport.write(sceneport.read(tmp_path / "s.pbrt"), tmp_path / "lux", "luxcore")
+    # 16 pixels x 1024 spp (about a second): the light is sampled triangle by
+    # triangle, half of them facing away; measured spread at 256 spp: 6%
+    r = lux.render(out.main_file, spp=1024)
+    got = r.image.mean((0, 1))
+    print("floor below the sphere light:", got, "expected 0.2", f"{r.seconds:.2f} s")
+    assert np.allclose(got, 0.2, rtol=0.04)
+
+
+_FURNACE_PBRT = """LookAt 0 -5 0  0 0 0  0 0 1
+Camera "perspective" "float fov" [ 10 ]
+Film "rgb" "integer xresolution" [ 4 ] "integer yresolution" [ 4 ] "string filename" "f.exr"
+Sampler "independent" "integer pixelsamples" [ 64 ]
+Integrator "volpath" "integer maxdepth" [ 200 ]
+WorldBegin
+LightSource "infinite" "rgb L" [ 1 1 1 ]
+MakeNamedMedium "fog" "string type" "homogeneous" "rgb sigma_a" [ 0 0 0 ] "rgb sigma_s" [ 0.25 0.25 0.25 ]
+AttributeBegin
+MediumInterface "fog" ""
+Material "interface"
+Shape "sphere" "float radius" [ 1 ]
+AttributeEnd
+"""
+
+
+def test_scattering_medium_in_luxcore_scatters_multiply(tmp_path):
+    """A white furnace: a sphere of purely scattering medium (albedo 1,
+    optical radius 0.25) under a uniform sky of 1, from pbrt-v4. With
+    multiple scattering (pbrt, Mitsuba) every pixel is 1. LuxCore's default,
+    single scattering (slg/volumes/homogenous.cpp), renders it 0.934, so the
+    writer writes multiscattering 1: measured 1.004 (256 spp).
+    Not a conversion matter, so not asserted: LuxCore's multiple scattering
+    gains energy in dense media (furnace at optical radius 1: 1.056, at 4:
+    1.417; single scattering 0.572 and 0.218)."""
+    lux = require_pyluxcore()
+    (tmp_path / "f.pbrt").write_text(_FURNACE_PBRT)
+    out = sceneport.write(sceneport.read(tmp_path / "f.pbrt"), tmp_path / "lux", "luxcore")
+    r = lux.render(out.main_file, spp=256)
+    assert r.warnings() == []
+    got = r.image.mean((0, 1))
+    print("furnace:", got, "expected 1")
+    assert np.allclose(got, 1.0, rtol=0.025)

@@ -3,27 +3,12 @@ exit 1, no traceback, no output folder."""
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import pytest
 
-from test_pbrt_errors import run_cli
+from cli_errors import convert_bad, run_cli
 
 HEAD = 'LookAt 0 -5 0  0 0 0  0 0 1\nCamera "perspective" "float fov" [45]\nWorldBegin\n'
 TRI = '"integer indices" [0 1 2] "point P" [0 0 0 1 0 0 0 0 1]'
-
-
-def convert_bad(tmp_path: Path, files: dict[str, str], entry="scene.lxs"):
-    for name, content in files.items():
-        (tmp_path / name).write_text(content)
-    out = tmp_path / "out"
-    code, stdout, stderr = run_cli("convert", entry, "-t", "pbrt-v4", "-o", out, cwd=tmp_path)
-    assert code == 1, (stdout, stderr)
-    assert "Traceback" not in stderr
-    assert not out.exists(), "no output folder is left behind"
-    lines = [ln for ln in stderr.splitlines() if ln.strip()]
-    assert len(lines) == 1, stderr
-    return lines[0]
 
 
 CASES = [
@@ -51,6 +36,8 @@ CASES = [
      "scene.lxs:4:1: error: mesh: 3 quad indices is not a multiple of 4"),
     ("motion without list", {"scene.lxs": HEAD + "MotionBegin 0 1\n"},
      "scene.lxs:4:13: error: MotionBegin: expected '[' and a list of numbers, found '0'"),
+    ("motion time not a number", {"scene.lxs": HEAD + "MotionBegin [0 x]\n"},
+     "scene.lxs:4:16: error: MotionBegin: expected a number, found 'x'"),
     ("motion not closed", {"scene.lxs": HEAD + "MotionBegin [0 1]\nTransform [1 0 0 0 0 1 0 0 0 0 1 0 0 0 0 1]\n"},
      "scene.lxs:4:1: error: MotionBegin without MotionEnd"),
     ("wrong colour length", {"scene.lxs": HEAD + 'Material "matte" "color Kd" [0.5 0.5]\n'},
@@ -64,7 +51,7 @@ CASES = [
 
 @pytest.mark.parametrize("files,expected", [c[1:] for c in CASES], ids=[c[0] for c in CASES])
 def test_bad_lxs_gives_one_located_error(tmp_path, files, expected):
-    assert convert_bad(tmp_path, files) == expected
+    assert convert_bad(tmp_path, files, entry="scene.lxs") == expected
 
 
 def test_good_lxs_converts_with_located_warnings(tmp_path):

@@ -3,35 +3,13 @@ exit 1, no traceback, no output folder."""
 
 from __future__ import annotations
 
-import subprocess
-import sys
 import time
-from pathlib import Path
 
 import pytest
 
+from cli_errors import convert_bad
+
 HEAD = '<scene version="3.0.0">\n'
-
-
-def run_cli(*args, cwd):
-    p = subprocess.run([sys.executable, "-m", "sceneport", *map(str, args)], cwd=cwd,
-                       capture_output=True, text=True, timeout=120)
-    return p.returncode, p.stdout, p.stderr
-
-
-def convert_bad(tmp_path: Path, files: dict[str, str], entry="scene.xml"):
-    for name, content in files.items():
-        path = tmp_path / name
-        path.parent.mkdir(parents=True, exist_ok=True)
-        path.write_text(content)
-    out = tmp_path / "out"
-    code, stdout, stderr = run_cli("convert", entry, "-t", "pbrt-v4", "-o", out, cwd=tmp_path)
-    assert code == 1, (stdout, stderr)
-    assert "Traceback" not in stderr
-    assert not out.exists(), "no output folder is left behind"
-    lines = [ln for ln in stderr.splitlines() if ln.strip()]
-    assert len(lines) == 1, stderr
-    return lines[0]
 
 
 BOMB = ('<?xml version="1.0"?>\n<!DOCTYPE lolz [\n <!ENTITY lol "lol">\n'
@@ -94,7 +72,7 @@ CASES = [
 
 @pytest.mark.parametrize("files,expected", [c[1:] for c in CASES], ids=[c[0] for c in CASES])
 def test_bad_input_gives_one_located_error(tmp_path, files, expected):
-    assert convert_bad(tmp_path, files) == expected
+    assert convert_bad(tmp_path, files, entry="scene.xml") == expected
 
 
 def test_entity_bomb_fails_fast(tmp_path):

@@ -591,7 +591,8 @@ def test_every_mitsuba06_plugin_is_lowered():
     assert checker.tex1 == RGB(*[0.21404114048223255] * 3) and checker.tex2 == 0.2
     sun, sky, env = scene.lights
     assert sun.direction == pytest.approx((0, 2 ** -0.5, 2 ** -0.5)) and sky.up == (0.0, 1.0, 0.0)
-    assert (sky.scale, sun.scale, sky.model) == (2.0, 1.0, "preetham")
+    # 0.6 sky.cpp is Hosek-Wilkie; only its sun (sunmodel.h) is Preetham's
+    assert (sky.scale, sun.scale, sky.model, sun.model) == (2.0, 1.0, "hosek-wilkie", "preetham")
     assert env.scale == 3.0
     o = scene.options
     assert (o.sampler.kind, o.filter.kind, o.film.kind, o.film.exposure) == ("halton", "lanczos", "ldr", 2.0)

@@ -39,10 +39,6 @@ EXPLAINED = [
     (r"shapes\[\d+\]: SubdivisionSurface", r"written as its control mesh"),
     (r"shapes\[\d+\]\.(transform|radius|height|z_min|z_max)", r"folded into to_world|cylinder from p0 to p1"),
     (r"textures\['[^']+'\]: ScaleTexture", r"baked into"),
-    # A quad mesh written as Mitsuba's rectangle comes back from pbrt as the
-    # rectangle's own 4-vertex mesh: the surface is the same (render-tested in
-    # test_mitsuba_write.py), its object space and vertex arrays are not.
-    (r"shapes\[\d+\]\.(transform|mesh\.\w+)", r"written as Mitsuba's (rectangle|cube)"),
     (r"media\['[^']+'\]\.(sigma_a|sigma_s|scale)", r"written as rgb / max"),
     (r"lights\[\d+\]\.(scale|radiance)", r"radiance factor is written as its scale"),
     (r"textures\['[^']+'\]: only in first|materials\[.*\]\.\w+\.name", r"has no scale texture|has no mix texture"),

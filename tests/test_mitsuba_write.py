@@ -171,7 +171,7 @@ def test_mitsuba3_output_never_names_a_preset_and_an_ior(tmp_path):
 
 # Plugins of Mitsuba 0.6 (mitsuba-renderer/mitsuba src/*/SConscript) that the writer may use.
 PLUGINS_06 = {"diffuse", "roughdiffuse", "dielectric", "roughdielectric", "thindielectric", "conductor",
-              "roughconductor", "plastic", "roughplastic", "twosided", "blendbsdf", "null", "difftrans", "mask",
+              "roughconductor", "plastic", "roughplastic", "coating", "roughcoating", "twosided", "blendbsdf", "null", "difftrans", "mask",
               "bumpmap", "bitmap", "checkerboard", "scale", "area", "point", "spot", "directional", "constant",
               "envmap", "sun", "sky", "perspective", "thinlens", "orthographic", "spherical", "hdrfilm", "ldrfilm",
               "box", "tent", "gaussian", "mitchell", "lanczos", "independent", "stratified", "ldsampler", "halton",
@@ -480,11 +480,13 @@ def test_mirrored_shape_keeps_its_emitting_side(tmp_path, kind, mirrored, revers
     assert (img.max() > 0.5) == faces_camera, img.max()
 
 
-def test_exact_rectangle_mesh_becomes_a_rectangle_that_renders_alike(tmp_path):
-    """A pbrt-style 2-triangle quad (textured, tilted, scaled, mirrored) is
-    written as Mitsuba's rectangle and renders exactly as its PLY version;
-    a quad that is not a parallelogram stays a mesh."""
-    from sceneport.formats.mitsuba.write import exact_rectangle
+def test_exact_rectangle_renders_like_the_quad_mesh(tmp_path):
+    """exact_rectangle finds the canonical rectangle of a pbrt-style 2-triangle
+    quad (textured, tilted, scaled, mirrored): that rectangle, written as
+    Mitsuba's, renders as the quad's PLY; a quad that is not a parallelogram
+    or has other uvs is no rectangle. (The writer does not use it yet: see
+    write.py shape(), Mitsuba 3.9's mesh merging.)"""
+    from sceneport.formats.mitsuba.write import _as_primitive, exact_rectangle
     img = np.zeros((4, 4, 3), np.float32)
     img[:2, :2] = (1, 0, 0)  # red top-left: shows whether uv is upright
     img[2:, 2:] = (0, 0, 1)
@@ -505,13 +507,11 @@ def test_exact_rectangle_mesh_becomes_a_rectangle_that_renders_alike(tmp_path):
         s.shapes = [TriangleMesh(mesh=mesh, material="m", transform=np.diag([-1.0, 1, 1, 1]) @ translate(0, 0, 1))]
         return s
 
-    rect = write(scene_with(quad_mesh), tmp_path, name="rect")
-    root = ET.parse(rect.main_file).getroot()
-    assert [sh.get("type") for sh in root.iter("shape")] == ["rectangle"]
-    # The same mesh from a file is kept as a mesh (its file is copied or re-encoded).
-    as_mesh = scene_with(MeshData(p, quad_mesh.indices, None, quad_mesh.uvs))
-    as_mesh.shapes[0].mesh.source_file = "quad.ply"
-    mesh_out = write(as_mesh, tmp_path, name="mesh")
+    as_rect = scene_with(quad_mesh)
+    as_rect.shapes = [_as_primitive(as_rect.shapes[0], Rectangle, *exact_rectangle(quad_mesh))]
+    rect = write(as_rect, tmp_path, name="rect")
+    assert [sh.get("type") for sh in ET.parse(rect.main_file).getroot().iter("shape")] == ["rectangle"]
+    mesh_out = write(scene_with(quad_mesh), tmp_path, name="mesh")
     assert [sh.get("type") for sh in ET.parse(mesh_out.main_file).getroot().iter("shape")] == ["ply"]
     a = render_mitsuba(rect.main_file, None, 16, seed=1).image
     b = render_mitsuba(mesh_out.main_file, None, 16, seed=1).image
@@ -558,30 +558,16 @@ def _box_mesh(per_face: bool, inward: bool = False) -> MeshData:
 
 
 @pytest.mark.parametrize("per_face", [False, True])
-def test_exact_box_mesh_becomes_a_cube_that_renders_alike(tmp_path, per_face):
-    """A 12-triangle box (shared or per-face vertices), rotated and scaled, is
-    written as Mitsuba's cube and renders as its PLY version; a box wound
-    inward is a reversed cube; an open box is no cube."""
+def test_exact_box_is_found(per_face):
+    """exact_box recognises a 12-triangle box (shared or per-face vertices),
+    inward wound as reversed, and not an open box. The writer does not use it
+    yet: Mitsuba 3.9 cannot merge its cube (a mesh with uvs and normals) with
+    other meshes of the same bsdf (measured on bitterli/cornell-box)."""
     from sceneport.formats.mitsuba.write import exact_box
     box = _box_mesh(per_face)
     local, reverse = exact_box(box)
     assert not reverse and np.linalg.det(local[:3, :3]) != 0
+    corners = (local @ np.array([[x, y, z, 1] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)]).T).T[:, :3]
+    assert {tuple(c) for c in np.round(corners, 9)} == {tuple(c) for c in np.round(box.positions, 9)}
     assert exact_box(_box_mesh(per_face, inward=True))[1] is True
-    open_box = MeshData(box.positions, box.indices[:-1], None, None)
-    assert exact_box(open_box) is None
-    rot = np.eye(4)
-    rot[:3, :3] = [[0.8, -0.6, 0], [0.6, 0.8, 0], [0, 0, 1]]
-    images = {}
-    for name, mesh in (("cube", box), ("mesh", MeshData(box.positions, box.indices, None, None))):
-        s = lit(base_scene(24, 24, 16))
-        s.materials = {"m": Diffuse(name="m", reflectance=RGB(0.8, 0.3, 0.2))}
-        s.shapes = [TriangleMesh(mesh=mesh, material="m", transform=rot @ np.diag([0.5, 0.5, 0.5, 1]) @ translate(-1, -0.5, -1.5))]
-        if name == "mesh":
-            s.shapes[0].mesh.source_file = "box.ply"  # a file's mesh stays a mesh
-        out = write(s, tmp_path, name=name)
-        assert [sh.get("type") for sh in ET.parse(out.main_file).getroot().iter("shape")] == \
-            ["cube" if name == "cube" else "ply"]
-        images[name] = render_mitsuba(out.main_file, None, 16, seed=1).image
-    a, b = images["cube"], images["mesh"]
-    assert a.mean() > 0.05
-    assert np.abs(a - b).mean() < 0.01 * a.mean()
+    assert exact_box(MeshData(box.positions, box.indices[:-1], None, None)) is None

@@ -2,34 +2,11 @@
 
 from __future__ import annotations
 
-import subprocess
-import sys
-from pathlib import Path
-
 import pytest
 
+from cli_errors import convert_bad, run_cli
+
 GOOD_HEAD = 'LookAt 0 0 5  0 0 0  0 1 0\nCamera "perspective" "float fov" [ 45 ]\nWorldBegin\n'
-
-
-def run_cli(*args, cwd):
-    p = subprocess.run([sys.executable, "-m", "sceneport", *map(str, args)], cwd=cwd,
-                       capture_output=True, text=True, timeout=120)
-    return p.returncode, p.stdout, p.stderr
-
-
-def convert_bad(tmp_path: Path, files: dict[str, bytes | str], entry="scene.pbrt"):
-    for name, content in files.items():
-        path = tmp_path / name
-        path.parent.mkdir(parents=True, exist_ok=True)
-        path.write_bytes(content.encode() if isinstance(content, str) else content)
-    out = tmp_path / "out"
-    code, stdout, stderr = run_cli("convert", entry, "-t", "pbrt-v4", "-o", out, cwd=tmp_path)
-    assert code == 1, (stdout, stderr)
-    assert "Traceback" not in stderr
-    assert not out.exists(), "no output folder is left behind"
-    lines = [ln for ln in stderr.splitlines() if ln.strip()]
-    assert len(lines) == 1, stderr
-    return lines[0]
 
 
 CASES = [
@@ -65,7 +42,7 @@ CASES = [
 
 @pytest.mark.parametrize("files,expected", [c[1:] for c in CASES], ids=[c[0] for c in CASES])
 def test_bad_input_gives_one_located_error(tmp_path, files, expected):
-    assert convert_bad(tmp_path, files) == expected
+    assert convert_bad(tmp_path, files, entry="scene.pbrt") == expected
 
 
 def test_missing_input_file(tmp_path):
@@ -78,3 +55,21 @@ def test_unknown_target_format(tmp_path):
     code, _, stderr = run_cli("convert", "s.pbrt", "-t", "pbrt-v5", "-o", "out", cwd=tmp_path)
     assert code == 1 and "unknown format 'pbrt-v5'" in stderr and "pbrt-v4" in stderr
     assert not (tmp_path / "out").exists()
+
+
+def test_parser_takes_the_directive_table_of_its_syntax():
+    """Another syntax of pbrt's tokens (LuxRender's .lxs) gives `Parser` its
+    own directives; pbrt's are then unknown, with their location."""
+    from sceneport.diagnostics import SceneError
+    from sceneport.formats.pbrt.parser import Parser
+
+    def parse(text):
+        parser = Parser("scene.x", read_text=lambda path, loc: text,
+                        directives={"Frames": "A", "WorldBegin": ""}, includes=())
+        return list(parser.directives())
+
+    d = parse("Frames [0 2.5]\nWorldBegin\n")
+    assert [(x.name, x.args) for x in d] == [("Frames", [[0.0, 2.5]]), ("WorldBegin", [])]
+    with pytest.raises(SceneError) as e:
+        parse("WorldBegin\n  Shape \"sphere\"\n")
+    assert str(e.value).endswith("scene.x:2:3: error: unknown directive 'Shape'")

@@ -386,12 +386,8 @@ CHAINS = [
     ("luxcore", "mitsuba-3"),
     ("pbrt-v3@pole", "mitsuba-3"),
     ("pbrt-v3@pole", "luxcore"),
-    pytest.param(("mitsuba-3@pole", "pbrt-v3"), marks=pytest.mark.xfail(strict=False, reason=(
-        "the Mitsuba reader keeps a Mitsuba 3 map as it is, but Mitsuba 3 reads row j at theta = pi j/(h-1) "
-        "and pbrt at pi (j+0.5)/h: 12 degrees from the pole, measured 1.118x brighter in rs_pbrt (centroid "
-        "0.10 px); undoing it with assets.envmap.mitsuba3_to_equirect measures 1.003x"))),
-    pytest.param(("mitsuba-3@pole", "luxcore"), marks=pytest.mark.xfail(strict=False, reason=(
-        "as mitsuba-3@pole -> pbrt-v3 (LuxCore reads rows as pbrt does): measured 1.121x brighter"))),
+    ("mitsuba-3@pole", "pbrt-v3"),  # rows resampled by passes/envmap.py center_rows
+    ("mitsuba-3@pole", "luxcore"),  # rows resampled by passes/envmap.py center_rows in the LuxCore writer
 ]
 
 

@@ -243,20 +243,7 @@ DEFINES = {"mitsuba-data/sensor_thinlens": {"spp": "4"}}
 
 
 def _render_original(path: Path, defines: dict | None, width: int, spp: int, seed: int) -> np.ndarray:
-    """render_mitsuba, or for a file that needs -D values, Mitsuba 3 given
-    them (mi.load_file's keyword arguments are its -D), resized alike."""
-    if not defines:
-        return render_mitsuba(path, width, spp, seed=seed).image
-    mi.set_variant("scalar_rgb")
-    scene = mi.load_file(str(path), **defines)
-    sensor = scene.sensors()[0]
-    w0, h0 = (int(x) for x in sensor.film().size())
-    params = mi.traverse(sensor)
-    size = mi.ScalarVector2u(width, max(1, round(width * h0 / w0)))
-    params["film.size"], params["film.crop_size"] = size, size
-    params["film.crop_offset"] = mi.ScalarPoint2u(0, 0)
-    params.update()
-    return np.array(mi.render(scene, sensor=sensor, spp=spp, seed=seed), dtype=np.float32)[..., :3]
+    return render_mitsuba(path, width, spp, seed=seed, defines=defines).image
 
 
 MITSUBA_GAPS = {

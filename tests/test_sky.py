@@ -1,6 +1,8 @@
 """Sun and sky: the Hosek-Wilkie model against Mitsuba 3's own ``sunsky``, the
 bake pass, the pbrt writers, and a render of the baked sky by rs_pbrt against
-Mitsuba 3 rendering its ``sunsky`` on the same scene."""
+Mitsuba 3 rendering its ``sunsky`` on the same scene; the Preetham model
+against the paper's formulas and physical scales, LuxRender v1 sunsky scenes
+converted to pbrt-v3 (rs_pbrt) and Mitsuba 3, and LuxCore's own sun."""
 
 from __future__ import annotations
 
@@ -129,7 +131,7 @@ def test_pass_replaces_sun_and_sky_and_reports():
     sun_dir = tuple(_unit([0.2, -0.6, 0.78]))
     scene = Scene(lights=[L.SkyLight(direction=sun_dir, turbidity=2.2, albedo=0.0),
                           L.SunLight(direction=sun_dir, turbidity=2.2, scale=0.5),
-                          L.SkyLight(model="preetham"),
+                          L.SkyLight(model="cie-clear"),  # a model the bake does not know
                           L.SunLight(direction=(0.0, 0.6, -0.8)),
                           L.PointLight()])
     diags = Diagnostics()
@@ -146,7 +148,7 @@ def test_pass_replaces_sun_and_sky_and_reports():
     e = SKY.hosek_wilkie_sun_irradiance(math.asin(sun_dir[2]), 2.2)
     assert np.allclose(sun.irradiance.as_tuple(), e) and sun.scale == 0.5
     codes = [d.code for d in diags]
-    assert "unsupported" in codes  # preetham is not baked yet, and says so
+    assert "unsupported" in codes  # an unknown model is not baked, and says so
     assert "dropped" in codes  # the sun below the horizon
     assert "approximated" in codes  # the sun disk became a delta light
 
@@ -250,21 +252,20 @@ def _luxcore_render_in_subprocess(cfg: Path, root: Path, out: Path, **kw) -> np.
 
 
 @pytest.mark.render
-@pytest.mark.parametrize("lights, bound", [("sky", 0.06), ("sky+sun", 0.08)])
+@pytest.mark.parametrize("lights, bound", [("sky", 0.06), ("sky+sun", 0.05)])
 def test_corpus_luxcore_sky2_scene_baked_for_rs_pbrt_renders_like_luxcore(lights, bound, tmp_path):
     """The corpus scene luxcore/sky__sky2 (a matte floor, a mirror object,
     sky2 + sun), read by the LuxCore reader, baked by the pbrt-v3 writer and
     rendered by rs_pbrt, against pyluxcore rendering the same LuxCore file:
     the same image mean per channel within `bound`. Measured (32x24, 256
-    spp): sky only -3% to -4%; sky and sun +2.2%, -0.6%, -5.7% (R, G, B;
-    LuxCore's sun is not the Hosek-Wilkie sun, see assets/sky.py).
+    spp): sky only -3% to -4%; sky and sun +0.4%, -1.0%, -2.3% (R, G, B; it
+    was +2.2%, -0.6%, -5.7% with the sun baked as Hosek-Wilkie by hand).
 
     The reader gives sky2 its canonical units (scale = gain x
     LUXCORE_SKY2_SCALE), its below-horizon rule, and the film the .cfg's
-    linear exposure. Set here: ``ground.enable`` 0 in the LuxCore file (the
-    ground colour is not baked), and the sun baked as Hosek-Wilkie (the
-    reader names LuxCore's sun "luxcore", which the bake does not do); the
-    difference of the two suns is what `bound` allows. rs_pbrt runs
+    linear exposure, and LuxCore's sun the model "preetham" with scale = gain x
+    PREETHAM_NITS_PER_UNIT. Set here: ``ground.enable`` 0 in the LuxCore file (the
+    ground colour is not baked). rs_pbrt runs
     ``path``: its ``volpath`` lights a scene 5.6x too dark from any infinite
     light."""
     from renderers import render_rs_pbrt, require_rs_pbrt
@@ -287,10 +288,8 @@ def test_corpus_luxcore_sky2_scene_baked_for_rs_pbrt_renders_like_luxcore(lights
     (tmp_path / "lux.cfg").write_text(cfg.replace("scene.file = scenes/sky/sky2.scn", "scene.file = lux.scn"))
 
     scene = sceneport.read(tmp_path / "lux.cfg")
-    for light in scene.lights:
-        if isinstance(light, L.SunLight):
-            assert light.model == "luxcore"
-            light.model = "hosek-wilkie"
+    # LuxCore's sun is read as the Preetham sun it is (slg/lights/sunlight.cpp), which the bake knows
+    assert all(light.model == "preetham" for light in scene.lights if isinstance(light, L.SunLight))
     assert all(not light.params for light in scene.lights)  # nothing left for LuxCore only
     f = scene.options.film
     f.width, f.height, f.crop = width, height, None
@@ -303,6 +302,7 @@ def test_corpus_luxcore_sky2_scene_baked_for_rs_pbrt_renders_like_luxcore(lights
 
     lux = luxcore_process.render(str(tmp_path / "lux.cfg"), width=width, height=height, spp=spp).image
     ref = lux.reshape(-1, 3).mean(axis=0)
+    print(f"{lights}: rs_pbrt / LuxCore per channel {got / ref}")
     assert np.all(np.abs(got / ref - 1) < bound), (got, ref, got / ref)
 
 
@@ -447,3 +447,298 @@ def test_luxcore_sky2_below_the_horizon_is_the_clamped_model(tmp_path):
     assert np.all(np.abs(got / predicted - 1) < 0.01), (got, predicted)  # measured: 0.05%
     black, _ = bake_sky_image(L.SkyLight(direction=tuple(_unit(sun)), turbidity=turbidity), width=64)
     assert np.all(black[32:] == 0)
+
+
+# ---------------------------------------------------------------- Preetham
+
+def _luminance(rgb):
+    """Y of linear sRGB (the middle row of sRGB -> XYZ, D65)."""
+    rgb = np.asarray(rgb, float)
+    return rgb[..., 0] * 0.212671 + rgb[..., 1] * 0.715160 + rgb[..., 2] * 0.072169
+
+
+def _paper_zenith_kcd(theta_s, T):
+    """Preetham et al. 1999, appendix A.2: zenith luminance in kcd/m^2."""
+    chi = (4 / 9 - T / 120) * (math.pi - 2 * theta_s)
+    return (4.0453 * T - 4.9710) * math.tan(chi) - 0.2155 * T + 2.4192
+
+
+def _paper_luminance(theta, gamma, theta_s, T):
+    """The paper's sky luminance (cd/m^2): Y_z F(theta, gamma) / F(0, theta_s),
+    with its appendix A.2 coefficients for Y."""
+    A, B, C, D, E = (0.1787 * T - 1.4630, -0.3554 * T + 0.4275, -0.0227 * T + 5.3251,
+                     0.1206 * T - 2.5771, -0.0670 * T + 0.3703)
+    F = lambda th, g: (1 + A * math.exp(B / math.cos(th))) * (1 + C * math.exp(D * g) + E * math.cos(g) ** 2)
+    return 1000 * _paper_zenith_kcd(theta_s, T) * F(theta, gamma) / F(0.0, theta_s)
+
+
+@pytest.mark.parametrize("turbidity, elevation_deg", [(2.0, 60.0), (3.0, 20.0), (6.0, 45.0), (2.2, 77.7)])
+def test_preetham_baked_map_zenith_luminance_is_the_papers_formula(turbidity, elevation_deg):
+    """The zenith row of a baked equirect Preetham sky has the paper's zenith
+    luminance (in canonical units: cd/m^2 / PREETHAM_NITS_PER_UNIT, LuxRender
+    v1's film units) within 1%."""
+    e = math.radians(elevation_deg)
+    sun = (math.cos(e) * 0.8, math.cos(e) * -0.6, math.sin(e))
+    sky = L.SkyLight(direction=sun, turbidity=turbidity, model="preetham", below_horizon="horizon")
+    img, frame = bake_sky_image(sky, width=1024)
+    assert np.allclose(frame[:3, 2], [0, 0, 1])
+    zenith = _luminance(img[0].mean(axis=0)) * SKY.PREETHAM_NITS_PER_UNIT
+    want = 1000 * _paper_zenith_kcd(math.pi / 2 - e, turbidity)
+    assert abs(zenith / want - 1) < 0.01, (zenith, want)
+    # clear-sky zenith luminances are a few kcd/m^2 (the paper's figure 5 range)
+    assert 1000 < want < 20000
+
+
+def test_preetham_sky_luminance_follows_the_perez_distribution():
+    """Luminance anywhere in the sky is the paper's Y_z F(theta, gamma) /
+    F(0, theta_s); below the horizon LuxRender repeats the horizon
+    (lights/sky.cpp clamps theta to pi/2 - 0.001)."""
+    T, theta_s = 2.5, math.radians(40.0)
+    sun = np.array([math.sin(theta_s), 0.0, math.cos(theta_s)])
+    rng = np.random.default_rng(11)
+    dirs = rng.normal(size=(30, 3))
+    dirs /= np.linalg.norm(dirs, axis=1)[:, None]
+    got = _luminance(SKY.preetham_sky(dirs, sun, T)) * SKY.PREETHAM_NITS_PER_UNIT
+    for d, y in zip(dirs, got):
+        theta = min(math.acos(d[2]), math.pi / 2 - 0.001)
+        gamma = math.acos(np.clip(d @ sun, -1, 1))  # from the true direction, as sky.cpp
+        assert y == pytest.approx(_paper_luminance(theta, gamma, theta_s, T), rel=1e-4)
+    black = SKY.preetham_sky(np.array([[0.0, 0.6, -0.8]]), sun, T, below_horizon="black")
+    assert np.all(black == 0)
+    # a clear sky is blue at the zenith and brighter around the sun
+    zen = SKY.preetham_sky(np.array([[0.0, 0.0, 1.0]]), sun, T)[0]
+    near_sun = SKY.preetham_sky(np.array([[math.sin(theta_s + 0.1), 0, math.cos(theta_s + 0.1)]]), sun, T)[0]
+    assert zen[2] > zen[1] > zen[0] and _luminance(near_sun) > 3 * _luminance(zen)
+
+
+def test_preetham_sun_irradiance_has_the_physical_scale():
+    """The solar table outside the atmosphere gives the solar illuminance
+    constant (about 128 klx, e.g. Darula et al. 2005: 128 klx), and through
+    the atmosphere the direct normal illuminance of a high sun on a clear day
+    (T 2) is about 100 klx; lower and hazier suns are dimmer and redder."""
+    from sceneport.assets.spectra import cie_xyz
+    lam = np.arange(380.0, 751.0, 10.0)
+    outside = 683 * np.sum(np.array(SKY._SOL_RADIANCE) * cie_xyz(lam)[:, 1]) * 10 \
+        * math.pi * SKY.LUXRENDER_SUN_SIN_HALF_ANGLE ** 2
+    assert outside == pytest.approx(128e3, rel=0.02)  # measured 127.8 klx
+
+    def lux(el, T):
+        return _luminance(SKY.preetham_sun_irradiance(math.radians(el), T)) * SKY.PREETHAM_NITS_PER_UNIT
+    assert 90e3 < lux(80, 2.0) < outside  # measured 101 klx
+    assert lux(80, 2.0) > lux(30, 2.0) > lux(10, 2.0) > lux(10, 6.0) > 0
+    high, low = SKY.preetham_sun_irradiance(math.radians(80), 3.0), SKY.preetham_sun_irradiance(math.radians(10), 3.0)
+    assert high[0] / high[2] < low[0] / low[2]
+    assert np.all(SKY.preetham_sun_irradiance(math.radians(-5), 3.0) == 0)
+
+
+def test_preetham_multipliers_are_used_not_dropped():
+    """LuxRender's horizonbrightness (aconst) reaches the baked sky, and is
+    not reported as dropped."""
+    sun = tuple(_unit([0.3, 0.2, 0.9]))
+    plain = L.SkyLight(direction=sun, turbidity=3.0, model="preetham")
+    bright = L.SkyLight(direction=sun, turbidity=3.0, model="preetham",
+                        params={"luxrender:horizonbrightness": 0.5})
+    diags = Diagnostics()
+    out = bake_sky_lights(Scene(lights=[bright]), diags)
+    assert not [d for d in diags if d.code == "dropped"], list(diags)
+    a, _ = bake_sky_image(plain, width=64)
+    b = out.lights[0].image
+    horizon, zenith = 31, 0
+    # A < 0 darkens the horizon relative to the zenith; halving it brightens the horizon
+    assert _luminance(b[horizon].mean(0)) / _luminance(b[zenith].mean(0)) > \
+        1.05 * _luminance(a[horizon].mean(0)) / _luminance(a[zenith].mean(0))
+
+
+_LXS_PLANE = """LookAt 0 0 10  0 0 0  0 1 0
+Camera "perspective" "float fov" [10]
+Film "fleximage" "integer xresolution" [8] "integer yresolution" [8]
+PixelFilter "box"
+Sampler "random" "integer pixelsamples" [64]
+SurfaceIntegrator "path" "integer maxdepth" [1]
+WorldBegin
+AttributeBegin
+LightSource "sunsky" "vector sundir" [{sx} {sy} {sz}] "float gain" [{gain}] "float turbidity" [{turbidity}]
+AttributeEnd
+Material "matte" "color Kd" [0.5 0.5 0.5]
+Shape "trianglemesh" "integer indices" [0 1 2 0 2 3] "point P" [-200 -200 0 200 -200 0 200 200 0 -200 200 0]
+WorldEnd
+"""
+
+
+def _preetham_plane_prediction(sun, turbidity, gain, albedo=0.5):
+    """Radiance of a horizontal Lambertian plane under LuxRender's sunsky:
+    albedo/pi x gain x (sun irradiance x cos(theta_s) + sky irradiance), the
+    sky integrated over the upper hemisphere by quadrature of the model (not
+    of the baked map)."""
+    n = 400
+    theta = (np.arange(n) + 0.5) / n * (math.pi / 2)
+    phi = (np.arange(2 * n) + 0.5) / (2 * n) * 2 * math.pi
+    th, ph = np.meshgrid(theta, phi, indexing="ij")
+    d = np.stack([np.sin(th) * np.cos(ph), np.sin(th) * np.sin(ph), np.cos(th)], axis=-1)
+    w = (np.cos(th) * np.sin(th) * (math.pi / 2 / n) * (2 * math.pi / (2 * n)))[..., None]
+    e_sky = (SKY.preetham_sky(d, sun, turbidity) * w).sum(axis=(0, 1))
+    e_sun = SKY.preetham_sun_irradiance(math.asin(sun[2]), turbidity) * sun[2]
+    return albedo / math.pi * gain * (e_sky + e_sun)
+
+
+@pytest.mark.render
+@pytest.mark.parametrize("target", ["pbrt-v3", "mitsuba-3"])
+def test_luxrender_sunsky_lights_a_plane_as_luxrender_would(target, tmp_path):
+    """A LuxRender v1 .lxs (a grey plane under sunsky, gain 0.8) converted to
+    pbrt-v3 and rendered by rs_pbrt, and to Mitsuba 3 (a baked envmap and a
+    directional light: Mitsuba 3's sunsky is Hosek-Wilkie): the plane's
+    brightness is LuxRender's, predicted from sun.cpp and sky.cpp's units
+    (assets/sky.py), within 3% per channel (the bake's 2x2 supersampling, 8-bit
+    output of rs_pbrt, noise). Measured: rs_pbrt +0.1% to +0.2%, Mitsuba 3
+    -0.05% to -0.24% (256 spp)."""
+    sun = _unit([0.5, 0.3, 0.6])
+    src = tmp_path / "plane.lxs"
+    src.write_text(_LXS_PLANE.format(sx=sun[0], sy=sun[1], sz=sun[2], gain=0.8, turbidity=3.0))
+    scene = sceneport.read(src)
+    assert sorted(type(x).__name__ for x in scene.lights) == ["SkyLight", "SunLight"]
+    assert all(x.model == "preetham" for x in scene.lights)
+    want = _preetham_plane_prediction(sun, 3.0, 0.8)
+    res = sceneport.write(scene, tmp_path / "out", target, renderer="rs_pbrt" if target == "pbrt-v3" else None)
+    assert not [d for d in res.diagnostics if d.code == "unsupported"]
+    if target == "pbrt-v3":
+        from renderers import render_rs_pbrt, require_rs_pbrt
+        require_rs_pbrt()
+        got = render_rs_pbrt(Path(res.main_file), tmp_path / "run").reshape(-1, 3).mean(axis=0)
+    else:
+        text = Path(res.main_file).read_text()
+        assert 'type="envmap"' in text and 'type="directional"' in text and "sunsky" not in text
+        from sceneport.verify.mitsuba import render_mitsuba
+        got = np.asarray(render_mitsuba(res.main_file, spp=256).image).reshape(-1, 3).mean(axis=0)
+    assert np.all(np.abs(got / want - 1) < 0.03), (got, want, got / want)
+
+
+def test_mitsuba3_writer_keeps_hosek_wilkie_as_sunsky(tmp_path):
+    sun = tuple(_unit([0.2, 0.3, 0.9]))
+    scene = Scene(lights=[L.SkyLight(direction=sun, turbidity=3.0), L.SunLight(direction=sun, turbidity=3.0)])
+    res = sceneport.write(scene, tmp_path / "out", "mitsuba-3")
+    text = Path(res.main_file).read_text()
+    assert text.count('type="sunsky"') == 2 and "envmap" not in text
+
+
+def _grey_scene(scene):
+    """Every material a grey diffuse (slightly different values, so that
+    Mitsuba 3 does not merge meshes of different layouts: 'Mesh::merge(): the
+    two meshes are incompatible'), and the area lights off: what is left is
+    the sun and sky."""
+    from sceneport.scene import materials as M
+    for i, k in enumerate(sorted(scene.materials)):
+        scene.materials[k] = M.Diffuse(reflectance=0.5 + 1e-4 * i)
+    for s in scene.shapes:
+        s.emission = None
+    return scene
+
+
+@pytest.mark.render
+@pytest.mark.parametrize("name, grey", [("uvmaptest", False), ("fullcornell-path", True)])
+def test_corpus_luxrender_sunsky_scenes_light_alike_in_rs_pbrt_and_mitsuba3(name, grey, tmp_path):
+    """The LuxRender testsuite scenes with sunsky, converted to pbrt-v3
+    (rs_pbrt) and to Mitsuba 3: the same image mean per channel within 3%
+    (measured: uvmaptest +1.1% to +1.3%, fullcornell-path -0.2% to -0.8%),
+    daylight colour (blue over red between 0.9 and 1.6: a blue sky and a
+    warm sun), and a brightness in the range the model predicts for the
+    scene's lights. No LuxRender v1 here: the brightness is LuxRender's by
+    construction of the units (see the plane test), not by a render of it.
+    fullcornell-path is rendered grey and without its area light: rs_pbrt
+    panics on a material of it (a negative radiance, path.rs:138)."""
+    from renderers import render_rs_pbrt, require_rs_pbrt
+    from sceneport.verify.mitsuba import render_mitsuba
+    path = CORPUS / "luxrender-testsuite" / name / f"{name}.lxs"
+    if not path.exists():
+        pytest.skip(f"corpus not found at {CORPUS}")
+    require_rs_pbrt()
+    scene = sceneport.read(path)
+    if grey:
+        _grey_scene(scene)
+    sky = next(x for x in scene.lights if isinstance(x, L.SkyLight))
+    assert sky.model == "preetham"
+    f = scene.options.film
+    f.width, f.height, f.crop = 24, 24, None
+    scene.options.sampler.kind, scene.options.sampler.spp = "halton", 64
+    scene.options.filter.kind, scene.options.filter.radius = "box", (0.5, 0.5)
+    scene.options.integrator.kind = "path"
+    res = sceneport.write(scene, tmp_path / "pbrt", "pbrt-v3", renderer="rs_pbrt")
+    a = render_rs_pbrt(Path(res.main_file), tmp_path / "run")
+    assert a.max() < 1.0, "rs_pbrt clamps at 1"
+    res = sceneport.write(scene, tmp_path / "mi", "mitsuba-3")
+    b = np.asarray(render_mitsuba(res.main_file, width=24, spp=64).image)
+    ma, mb = a.reshape(-1, 3).mean(axis=0), b.reshape(-1, 3).mean(axis=0)
+    assert np.all(np.abs(ma / mb - 1) < 0.03), (ma, mb)
+    assert 0.9 < mb[2] / mb[0] < 1.6, mb
+    # nothing in the scene is brighter than a white plane in the open under the same sun and sky
+    sun = _unit(sky.direction)
+    assert np.all(mb < _preetham_plane_prediction(sun, sky.turbidity, sky.scale, albedo=1.0)), mb
+
+
+_LUX_SUN_PLANE = """scene.camera.lookat.orig = 0 0 5
+scene.camera.lookat.target = 0 0 0
+scene.camera.up = 0 1 0
+scene.camera.fieldofview = 10
+scene.materials.m.type = matte
+scene.materials.m.kd = 0.5 0.5 0.5
+scene.shapes.p.type = inlinedmesh
+scene.shapes.p.vertices = -50 -50 0  50 -50 0  50 50 0  -50 50 0
+scene.shapes.p.faces = 0 1 2  0 2 3
+scene.objects.p.shape = p
+scene.objects.p.material = m
+scene.lights.sun.type = sun
+scene.lights.sun.dir = {dir}
+scene.lights.sun.turbidity = {turbidity}
+scene.lights.sun.gain = {gain} {gain} {gain}
+"""
+
+
+@pytest.mark.render
+@pytest.mark.parametrize("sun, turbidity", [((0.166974, -0.59908, 0.783085), 2.2), ((0.7, 0.4, 0.35), 4.5)])
+def test_luxcore_sun_is_the_preetham_sun_times_its_scale(sun, turbidity, tmp_path):
+    """LuxCore's `sun` (slg/lights/sunlight.cpp) is LuxRender v1's Preetham
+    sun with the spectrum's 683-weighted XYZ as its colour: rendered by
+    pyluxcore on a grey plane, its brightness is the canonical Preetham sun
+    irradiance times PREETHAM_NITS_PER_UNIT times gain (so a LuxCore reader
+    gives `sun` model "preetham", scale = gain x PREETHAM_NITS_PER_UNIT).
+    Measured (pyluxcore 2.11, 16 spp): -0.2% to +1.6% per channel, bluest
+    channel highest (LuxCore's constrained XYZ -> RGB)."""
+    gain = 1e-5
+    (tmp_path / "s.scn").write_text(_LUX_SUN_PLANE.format(dir=" ".join(map(str, sun)), turbidity=turbidity, gain=gain))
+    (tmp_path / "s.cfg").write_text("scene.file = s.scn\nfilm.width = 8\nfilm.height = 8\npath.maxdepth = 1\n")
+    img = _luxcore_render_in_subprocess(tmp_path / "s.cfg", tmp_path, tmp_path / "lux.npy", spp=16, max_depth=1)
+    got = img.reshape(-1, 3).mean(axis=0)
+    s = _unit(sun)
+    e = SKY.preetham_sun_irradiance(math.asin(s[2]), turbidity)
+    predicted = 0.5 / math.pi * e * s[2] * gain * SKY.PREETHAM_NITS_PER_UNIT
+    assert np.all(np.abs(got / predicted - 1) < 0.03), (got, predicted, got / predicted)
+
+
+def test_bake_can_be_limited_to_the_sky_of_one_model():
+    """What a LuxCore writer needs: its own `sun` is the Preetham sun, it has
+    no Preetham sky, so only that sky is baked."""
+    sun = tuple(_unit([0.2, 0.3, 0.9]))
+    scene = Scene(lights=[L.SkyLight(direction=sun, model="preetham"), L.SunLight(direction=sun, model="preetham"),
+                          L.SkyLight(direction=sun)])
+    out = bake_sky_lights(scene, Diagnostics(), target="luxcore", models=("preetham",), kinds=(L.SkyLight,))
+    assert [type(x).__name__ for x in out.lights] == ["EnvironmentLight", "SunLight", "SkyLight"]
+    assert out.lights[2].model == "hosek-wilkie"
+
+
+def test_pbrt_v4_writes_the_preetham_sky_as_an_equal_area_map(tmp_path):
+    """pbrt-v4 (not installed here to render) gets the Preetham sky as a
+    square equal-area map with the equirect bake's power, and the sun as a
+    distant light of the Preetham sun's irradiance times the gain."""
+    sun = tuple(_unit([0.4, -0.2, 0.7]))
+    scene = Scene(lights=[L.SkyLight(direction=sun, turbidity=4.0, model="preetham", scale=0.7),
+                          L.SunLight(direction=sun, turbidity=4.0, model="preetham", scale=0.7, size=3.0)])
+    res = sceneport.write(scene, tmp_path / "out", "pbrt-v4")
+    text = Path(res.main_file).read_text()
+    exr = [f for f in res.files if f.endswith(".exr")]
+    assert len(exr) == 1 and 'LightSource "infinite"' in text and 'LightSource "distant"' in text
+    img = read_image(exr[0])
+    assert img.shape[0] == img.shape[1]
+    baked, _ = bake_sky_image(scene.lights[0])
+    assert np.allclose(EM.env_power(img, "equal-area"), EM.env_power(baked, "equirect"), rtol=0.01)
+    e = SKY.preetham_sun_irradiance(math.asin(sun[2]), 4.0)
+    distant = next(x for x in bake_sky_lights(scene, Diagnostics()).lights if isinstance(x, L.DistantLight))
+    assert np.allclose(distant.irradiance.as_tuple(), e) and distant.scale == 0.7

@@ -6,7 +6,7 @@ import json
 
 import pytest
 
-from test_pbrt_errors import convert_bad
+from cli_errors import convert_bad
 
 GOOD = {"bsdfs": [{"name": "white", "type": "lambert"}],
         "primitives": [{"type": "quad", "bsdf": "white"}]}

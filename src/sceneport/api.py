@@ -105,6 +105,9 @@ def write(scene: Scene, outdir: str, format: str, *, force: bool = False, name: 
     diags = Diagnostics()
     main = _main_name(scene, format, name)
     try:
+        if scene.shapes or scene.groups:
+            from .passes.meshes import share_meshes  # every writer converts a shared mesh once
+            share_meshes(scene, diags)
         fmt.write(scene, out, diags, main)
         if _strict and any(d.severity != "note" for d in list(scene.diagnostics) + list(diags)):
             all_d = Diagnostics()

@@ -53,10 +53,19 @@ writer writes ``gain = scale / LUXCORE_SKY2_SCALE``. Below the horizon,
 without ``ground.enable``, LuxCore's sky2 is not black (see
 `hosek_wilkie_sky`'s ``below_horizon``; `SkyLight.below_horizon`).
 
-Not done yet: Preetham (Mitsuba 0.6 ``sky``/``sun``, LuxCore and LuxRender
-``sky``/``sunsky``); LuxCore's ``sun``, which is not the Hosek-Wilkie sun
-(measured: the same luminance as Mitsuba's sun for a high sun, 2.2
-turbidity, but 0.57x for a 20-degree sun at turbidity 4.5, and bluer); the
+Preetham (LuxRender v1 ``sky``/``sun``/``sunsky``; Mitsuba 0.6 ``sun``) is
+at the end of this module, with its units.
+
+LuxCore's ``sun`` is not the Hosek-Wilkie sun (measured: the same luminance
+as Mitsuba's sun for a high sun, 2.2 turbidity, but 0.57x for a 20-degree sun
+at turbidity 4.5, and bluer): it is LuxRender v1's Preetham sun
+(slg/lights/sunlight.cpp: the same spectrum, its colour the spectrum's XYZ
+times 683, ``luxrays/core/color/spd.cpp`` ``SPD::ToXYZ``), so its radiance is
+`preetham_sun_irradiance`'s times PREETHAM_NITS_PER_UNIT times gain (measured
+with pyluxcore 2.11 within 1.6% per channel, tests/test_sky.py).
+
+Not done yet: Mitsuba 0.6's own units for its Hosek-Wilkie ``sky`` and
+Preetham ``sun``; the
 ``sky2`` ``ground`` colour; Mitsuba 3's ``complex_sun`` limb darkening (the
 sun is baked as a delta light, so its profile does not matter to a distant
 light).
@@ -81,7 +90,8 @@ LUXCORE_SKY2_SCALE = 683.0 * 106.7502593994140625
 
 __all__ = ["hosek_wilkie_sky", "hosek_wilkie_coefficients", "hosek_wilkie_sun_irradiance",
            "sun_solid_angle", "sky_frame", "MI_CIE_Y_NORMALIZATION", "SUN_HALF_APERTURE",
-           "LUXCORE_SKY2_SCALE"]
+           "LUXCORE_SKY2_SCALE", "preetham_zenith", "preetham_perez", "preetham_sky_xyY", "preetham_sky",
+           "preetham_sun_spectrum", "preetham_sun_irradiance", "PREETHAM_NITS_PER_UNIT", "PREETHAM_MULTIPLIERS"]
 
 
 def _datasets() -> dict[str, np.ndarray]:
@@ -194,3 +204,182 @@ def sky_frame(up) -> np.ndarray:
     m = np.eye(4)
     m[:3, 0], m[:3, 1], m[:3, 2] = x, y, z
     return m
+
+
+# ---------------------------------------------------------------- Preetham
+#
+# Preetham, Shirley, Smits, "A Practical Analytic Model for Daylight",
+# SIGGRAPH 1999 (below: "the paper"), as LuxRender v1 evaluates it (LuxRender/
+# lux lights/sky.cpp, lights/sun.cpp). Mitsuba 0.6's `sun` is this sun too
+# (mitsuba src/emitters/sun.cpp: "Preetham et al."); its `sky` is Hosek-Wilkie
+# (src/emitters/sky.cpp).
+#
+# Sky: each of Y, x, y is its zenith value times the Perez distribution
+# F(theta, gamma) / F(0, theta_s), with
+#     F(theta, gamma) = (1 + A exp(B / cos theta)) (1 + C exp(D gamma) + E cos^2 gamma)
+# The five coefficients are linear in turbidity T (the paper's appendix A.2),
+# LuxRender multiplies them by `aconst`..`econst` (alias `horizonbrightness`,
+# `horizonsize`, `sunhalobrightness`, `sunhalosize`, `backscattering`, all 1
+# by default). Zenith luminance (kcd/m^2, the paper eq. in A.2):
+#     chi = (4/9 - T/120)(pi - 2 theta_s)
+#     Y_z = (4.0453 T - 4.9710) tan(chi) - 0.2155 T + 2.4192
+# and the zenith chromaticity is the paper's cubic in theta_s, quadratic in T.
+# Below the horizon LuxRender clamps theta to pi/2 - 0.001 (sky.cpp
+# GetSkySpectralRadiance): the horizon colour continues downward.
+
+# (A, B, C, D, E) = slope * T + offset, the paper's appendix A.2
+_PEREZ = {
+    "Y": ((0.1787, -1.4630), (-0.3554, 0.4275), (-0.0227, 5.3251), (0.1206, -2.5771), (-0.0670, 0.3703)),
+    "x": ((-0.0193, -0.2592), (-0.0665, 0.0008), (-0.0004, 0.2125), (-0.0641, -0.8989), (-0.0033, 0.0452)),
+    "y": ((-0.0167, -0.2608), (-0.0950, 0.0092), (-0.0079, 0.2102), (-0.0441, -1.6537), (-0.0109, 0.0529)),
+}
+# zenith chromaticity: rows multiply T^2, T, 1; columns theta_s^3, ^2, ^1, ^0
+_ZENITH_X = ((0.00166, -0.00375, 0.00209, 0.0), (-0.02903, 0.06377, -0.03202, 0.00394),
+             (0.11693, -0.21196, 0.06052, 0.25886))
+_ZENITH_Y = ((0.00275, -0.00610, 0.00317, 0.0), (-0.04214, 0.08970, -0.04153, 0.00516),
+             (0.15346, -0.26756, 0.06670, 0.26688))
+PREETHAM_MULTIPLIERS = ("horizonbrightness", "horizonsize", "sunhalobrightness", "sunhalosize", "backscattering")
+
+# Units. LuxRender v1 turns the sky's Y (cd/m^2: sky.cpp multiplies Y_z by
+# 1000) into a spectrum whose `SPD::Y()` = 683 sum(s ybar) (luxrays
+# core/color/spd.cpp) is Y; its film reads sum(s ybar) / sum(ybar) (the
+# y-bar weighted mean spectral radiance, the unit an RGB light of 1 has).
+# So one canonical unit is 683 x 106.856895 cd/m^2 (sum of the 1 nm CIE 1931
+# y-bar table, 360-830 nm, as luxrays and pbrt tabulate it). This is the
+# same quantity as LUXCORE_SKY2_SCALE, up to the two tables' y-bar sums.
+# Mitsuba 3, pbrt and LuxCore films agree with LuxRender's on a radiance of 1
+# (FORMAT-FACTS, Lights), so these are the canonical units too.
+CIE_Y_SUM_1NM = 106.856895
+PREETHAM_NITS_PER_UNIT = 683.0 * CIE_Y_SUM_1NM
+
+
+def preetham_zenith(theta_s: float, turbidity: float) -> tuple[float, float, float]:
+    """(Y in kcd/m^2, x, y) at the zenith for a sun at zenith angle
+    `theta_s` (radians), the paper's appendix A.2."""
+    T = turbidity
+    chi = (4.0 / 9.0 - T / 120.0) * (math.pi - 2.0 * theta_s)
+    Y = (4.0453 * T - 4.9710) * math.tan(chi) - 0.2155 * T + 2.4192
+    th = np.array([theta_s ** 3, theta_s ** 2, theta_s, 1.0])
+    tt = np.array([T * T, T, 1.0])
+    return float(Y), float(tt @ np.array(_ZENITH_X) @ th), float(tt @ np.array(_ZENITH_Y) @ th)
+
+
+def preetham_perez(turbidity: float, multipliers=(1.0,) * 5) -> dict[str, np.ndarray]:
+    """The Perez coefficients A..E for Y, x and y at this turbidity, each
+    times LuxRender's multiplier (aconst..econst)."""
+    m = np.asarray(multipliers, dtype=np.float64)
+    return {k: np.array([a * turbidity + b for a, b in v]) * m for k, v in _PEREZ.items()}
+
+
+def _perez(c: np.ndarray, cos_theta, gamma):
+    A, B, C, D, E = c
+    return (1.0 + A * np.exp(B / cos_theta)) * (1.0 + C * np.exp(D * gamma) + E * np.cos(gamma) ** 2)
+
+
+def preetham_sky_xyY(directions, sun_direction, turbidity: float, multipliers=(1.0,) * 5) -> np.ndarray:
+    """(x, y, Y in cd/m^2) of the sky along unit `directions` (..., 3), +z up,
+    LuxRender's rule below the horizon (theta clamped to pi/2 - 0.001)."""
+    d = np.asarray(directions, dtype=np.float64)
+    s = np.asarray(sun_direction, dtype=np.float64)
+    s = s / np.linalg.norm(s)
+    theta_s = math.acos(min(max(s[2], -1.0), 1.0))
+    theta = np.minimum(np.arccos(np.clip(d[..., 2], -1.0, 1.0)), math.pi / 2 - 0.001)
+    gamma = np.arccos(np.clip(d @ s, -1.0, 1.0))
+    zY, zx, zy = preetham_zenith(theta_s, turbidity)
+    coef = preetham_perez(turbidity, multipliers)
+    out = np.empty(d.shape[:-1] + (3,))
+    for i, (key, zenith) in enumerate((("x", zx), ("y", zy), ("Y", zY * 1000.0))):
+        out[..., i] = zenith * _perez(coef[key], np.cos(theta), gamma) / _perez(coef[key], 1.0, theta_s)
+    return out
+
+
+def xyY_to_rgb(xyY: np.ndarray) -> np.ndarray:
+    from .spectra import XYZ_TO_SRGB
+    x, y, Y = xyY[..., 0], xyY[..., 1], xyY[..., 2]
+    xyz = np.stack([x * Y / y, Y, (1.0 - x - y) * Y / y], axis=-1)
+    return xyz @ XYZ_TO_SRGB.T
+
+
+def preetham_sky(directions, sun_direction, turbidity: float, multipliers=(1.0,) * 5,
+                 below_horizon: str = "horizon") -> np.ndarray:
+    """Sky radiance, linear sRGB in canonical units (cd/m^2 /
+    PREETHAM_NITS_PER_UNIT), for unit `directions` (..., 3), +z up.
+
+    Approximation: LuxRender makes a spectrum of the chromaticity (the CIE
+    daylight basis S0 + M1 S1 + M2 S2, sky.cpp ChromaticityToSpectrum) and
+    the film integrates it; here (x, y, Y) goes to XYZ and sRGB directly.
+    The luminance is the same; the colour equals it on the daylight locus and
+    is close to it off it (not measured: no LuxRender v1 here).
+    `below_horizon`: ``"horizon"`` (LuxRender) or ``"black"``."""
+    if below_horizon not in ("black", "horizon"):
+        raise ValueError(f"below_horizon must be 'black' or 'horizon', not {below_horizon!r}")
+    d = np.asarray(directions, dtype=np.float64)
+    rgb = xyY_to_rgb(preetham_sky_xyY(d, sun_direction, turbidity, multipliers)) / PREETHAM_NITS_PER_UNIT
+    if below_horizon == "black":
+        rgb[d[..., 2] < 0] = 0.0
+    return rgb
+
+
+# Sun: the extraterrestrial solar spectral radiance (W m^-2 sr^-1 nm^-1,
+# 380..750 nm every 10 nm) and the absorption coefficients of ozone, mixed
+# gases and water vapour, the paper's appendix A.1 tables (from Iqbal, "An
+# Introduction to Solar Radiation", 1983, pp. 127-130), as LuxRender v1 lists
+# them (lights/data/sun_spect.h).
+_SOL_RADIANCE = (16559.0, 16233.7, 21127.5, 25888.2, 25829.1, 24232.3, 26760.5, 29658.3, 30545.4, 30057.5,
+                 30663.7, 28830.4, 28712.1, 27825.0, 27100.6, 27233.6, 26361.3, 25503.8, 25060.2, 25311.6,
+                 25355.9, 25134.2, 24631.5, 24173.2, 23685.3, 23212.1, 22827.7, 22339.8, 21970.2, 21526.7,
+                 21097.9, 20728.3, 20240.4, 19870.8, 19427.2, 19072.4, 18628.9, 18259.2)
+_K_O_NM = (300, 305, 310, 315, 320, 325, 330, 335, 340, 345, 350, 355, 445, 450, 455, 460, 465, 470, 475, 480,
+           485, 490, 495, 500, 505, 510, 515, 520, 525, 530, 535, 540, 545, 550, 555, 560, 565, 570, 575, 580,
+           585, 590, 595, 600, 605, 610, 620, 630, 640, 650, 660, 670, 680, 690, 700, 710, 720, 730, 740, 750,
+           760, 770, 780, 790)
+_K_O = (10.0, 4.8, 2.7, 1.35, 0.8, 0.380, 0.160, 0.075, 0.04, 0.019, 0.007, 0.0, 0.003, 0.003, 0.004, 0.006,
+        0.008, 0.009, 0.012, 0.014, 0.017, 0.021, 0.025, 0.03, 0.035, 0.04, 0.045, 0.048, 0.057, 0.063, 0.07,
+        0.075, 0.08, 0.085, 0.095, 0.103, 0.110, 0.12, 0.122, 0.12, 0.118, 0.115, 0.12, 0.125, 0.130, 0.12,
+        0.105, 0.09, 0.079, 0.067, 0.057, 0.048, 0.036, 0.028, 0.023, 0.018, 0.014, 0.011, 0.010, 0.009,
+        0.007, 0.004, 0.0, 0.0)
+_K_G_NM, _K_G = (759, 760, 770, 771), (0.0, 3.0, 0.210, 0.0)
+_K_WA_NM = (689, 690, 700, 710, 720, 730, 740, 750, 760, 770, 780, 790, 800)
+_K_WA = (0.0, 0.016, 0.024, 0.0125, 1.0, 0.87, 0.061, 0.001, 1e-5, 1e-5, 6e-4, 0.0175, 0.036)
+# lights/sun.cpp: the sun's disk (NASA radius and mean distance); LuxRender
+# scales the radiance by 1 / relsize^2, so the irradiance keeps this disk's.
+LUXRENDER_SUN_SIN_HALF_ANGLE = 695500.0 / 149600000.0
+
+
+def preetham_sun_spectrum(theta_s: float, turbidity: float) -> tuple[np.ndarray, np.ndarray]:
+    """(wavelengths nm, spectral radiance W m^-2 sr^-1 nm^-1) of the sun seen
+    through the atmosphere at zenith angle `theta_s` (radians, below pi/2):
+    the extraterrestrial radiance times the transmittances of Rayleigh
+    scattering, aerosols (Angstrom: alpha 1.3, beta = 0.04608 T - 0.04586),
+    ozone (0.35 cm), mixed gases and water vapour (2 cm), with Kasten's
+    relative optical mass (the paper's appendix A.1; lights/sun.cpp samples
+    it every 5 nm over 350..800)."""
+    lam = np.arange(350.0, 800.5, 5.0)
+    um = lam / 1000.0
+    beta = 0.04608365822050 * turbidity - 0.04586025928522
+    m = 1.0 / (math.cos(theta_s) + 0.00094 * (1.6386 - theta_s) ** -1.253)
+    sol = np.interp(lam, np.arange(380.0, 751.0, 10.0), _SOL_RADIANCE, left=0.0, right=0.0)
+    k_o = np.interp(lam, _K_O_NM, _K_O, left=0.0, right=0.0)
+    k_g = np.interp(lam, _K_G_NM, _K_G, left=0.0, right=0.0)
+    k_wa = np.interp(lam, _K_WA_NM, _K_WA, left=0.0, right=0.0)
+    w = 2.0
+    tau = (np.exp(-m * 0.008735 * um ** -4.08) * np.exp(-m * beta * um ** -1.3) * np.exp(-m * k_o * 0.35)
+           * np.exp(-1.41 * k_g * m / (1.0 + 118.93 * k_g * m) ** 0.45)
+           * np.exp(-0.2385 * k_wa * w * m / (1.0 + 20.07 * k_wa * w * m) ** 0.45))
+    return lam, sol * tau
+
+
+def preetham_sun_irradiance(sun_elevation: float, turbidity: float) -> np.ndarray:
+    """Irradiance (linear sRGB, canonical units = LuxRender v1 film units) of
+    LuxRender's `sun` (gain 1, any relsize) on a surface facing it; zero
+    below the horizon (where the model's optical mass is not defined)."""
+    if sun_elevation <= 0:
+        return np.zeros(3)
+    from .spectra import XYZ_TO_SRGB, cie_xyz
+    lam, rad = preetham_sun_spectrum(math.pi / 2 - sun_elevation, turbidity)
+    grid = np.arange(360.0, 830.5, 1.0)
+    cmf = cie_xyz(grid)
+    spec = np.interp(grid, lam, rad, left=0.0, right=0.0)
+    xyz = (cmf * spec[:, None]).sum(axis=0) / cmf[:, 1].sum()  # the film's y-bar weighted mean
+    solid = math.pi * LUXRENDER_SUN_SIN_HALF_ANGLE ** 2  # sun.cpp: Le * pi sin^2(theta_max)
+    return XYZ_TO_SRGB @ xyz * solid

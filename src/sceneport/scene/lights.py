@@ -99,6 +99,12 @@ class EnvironmentLight(Light):
     radiance: Spectrum = 1.0
     filename: str | None = None
     mapping: str = "equirect"
+    # Where an equirect file's rows sit: "centers" (pbrt, LuxCore: row j at
+    # theta = pi (j + 0.5)/h) or "poles" (Mitsuba 3 envmap: theta = pi j/(h-1),
+    # the first and last rows on the poles). passes/envmap.py `center_rows`
+    # resamples "poles" maps for the targets that read "centers".
+    rows: str = "centers"
+    image_name: str | None = None  # a file stem for `image`
     encoding: str = "linear"
     portal: Any = None
     illuminance: float | None = None

@@ -27,6 +27,10 @@ class Medium:
     emission: Spectrum = 0.0  # Le
     emission_scale: float = 1.0
     preset: str | None = None
+    # only the first scattering event of a path scatters, later ones only
+    # attenuate (LuxCore homogeneous `multiscattering` false, its default:
+    # slg/volumes/homogenous.cpp); pbrt and Mitsuba always scatter multiply
+    single_scattering: bool = False
 
 
 @dataclass

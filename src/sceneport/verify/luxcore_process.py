@@ -6,7 +6,10 @@ allocated before is then freed by the other allocator, and the process aborts
 ("free(): invalid pointer", measured with mitsuba 3.9 and flip-evaluator 1.7
 in either order). So a process that uses any other native library renders
 with LuxCore through `render`, which runs `luxcore.render` in a fresh Python
-process and returns its image.
+process and returns its image (`lxs=True`: a LuxRender v1 file through
+ParseLXS). `unavailable` says whether pyluxcore is there without importing
+it; `run_snippet` runs any other pyluxcore code in a child. Nothing here
+imports pyluxcore (tests/test_luxcore_render.py checks `sys.modules`).
 """
 
 from __future__ import annotations

@@ -42,20 +42,21 @@ def _mitsuba(variant: str):
 
 
 def render_mitsuba(path, width: int | None = None, spp: int = 16, seed: int = 0,
-                   variant: str = DEFAULT_VARIANT, threads: int = 2, height: int | None = None) -> Render:
+                   variant: str = DEFAULT_VARIANT, threads: int = 2, height: int | None = None,
+                   defines: dict[str, str] | None = None) -> Render:
     """Render the Mitsuba 3 XML `path`: `width` pixels wide and `height` high
     (None: the file's aspect ratio kept; no width: the file's own size), `spp`
     samples per pixel, `seed`. The field of view is the file's: Mitsuba
     recomputes it for the new aspect ratio along its `fov_axis`. `threads`
     above 1 lets Mitsuba load the file in parallel (rendering uses Mitsuba's
-    own thread pool).
+    own thread pool). `defines` are the file's `$name` values (Mitsuba's -D).
     Returns the linear RGB image and the time it took. Mitsuba's own errors
     (unknown plugin, unused property, missing file) propagate as they are."""
     path = os.fspath(path)
     with _lock:
         mi = _mitsuba(variant)
         t0 = time.perf_counter()
-        scene = mi.load_file(path, parallel=threads > 1)
+        scene = mi.load_file(path, parallel=threads > 1, **(defines or {}))
         sensor = scene.sensors()[0]
         if width is not None:
             w0, h0 = (int(x) for x in sensor.film().size())

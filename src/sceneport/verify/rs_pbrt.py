@@ -45,38 +45,63 @@ def pbrt_v4_path() -> str | None:
     return exe if "--spp" in out.stdout + out.stderr else None  # v3 has no --spp
 
 
+_NEXT_DIRECTIVE = r"(?=^[ \t]*[A-Z][A-Za-z]+\b|\Z)"
+
+
 def _statement(text: str, name: str) -> re.Match | None:
-    return re.search(rf"^[ \t]*{name}\b.*?(?=^[ \t]*[A-Z][A-Za-z]+\b|\Z)", text, re.M | re.S)
+    return re.search(rf"^[ \t]*{name}\b.*?{_NEXT_DIRECTIVE}", text, re.M | re.S)
+
+
+def _uncomment(stmt: str) -> str:
+    return re.sub(r"#[^\n]*", "", stmt)
 
 
 def _int_param(stmt: str, name: str) -> int | None:
-    m = re.search(rf'"integer\s+{name}"\s*\[?\s*(-?\d+)', re.sub(r"#[^\n]*", "", stmt))
+    m = re.search(rf'"integer\s+{name}"\s*\[?\s*(-?\d+)', stmt)
     return int(m.group(1)) if m else None
 
 
-def set_film_and_sampler(text: str, width: int, spp: int, sampler: str | None = None,
+def _drop_param(stmt: str, name: str) -> str:
+    return re.sub(rf'"\w+\s+{name}"\s*(\[[^\]]*\]|"[^"]*"|[-+.\deE]+)', "", stmt)
+
+
+def set_film_and_sampler(text: str, width: int = 48, spp: int = 16, sampler: str | None = None,
                          film_type: str = "image") -> str:
-    """The pbrt scene `text` with its Film `width` pixels wide (aspect kept,
-    crop and other parameters dropped) and its Sampler set to `spp`. Each new
-    statement is on a line of its own, as rs_pbrt needs."""
+    """The pbrt scene `text` with its Film `width` pixels wide (same aspect
+    ratio; other Film parameters kept) and its Sampler set to `spp` samples
+    (optionally another sampler type). Missing Film or Sampler statements are
+    added before WorldBegin (rs_pbrt defaults: 1280x720, halton 16 spp).
+    Every new statement is on a line of its own, as rs_pbrt requires."""
     world = re.search(r"^[ \t]*WorldBegin\b", text, re.M)
     if world is None:
         raise RenderFailed("no WorldBegin in the scene")
     head, rest = text[: world.start()], text[world.start():]
+
     film = _statement(head, "Film")
-    xres = (film and _int_param(film.group(0), "xresolution")) or 1280
-    yres = (film and _int_param(film.group(0), "yresolution")) or 720
+    film_params = _uncomment(film.group(0)) if film else ""
+    xres = (film and _int_param(film_params, "xresolution")) or 1280
+    yres = (film and _int_param(film_params, "yresolution")) or 720
     height = max(1, round(width * yres / xres))
-    new_film = f'Film "{film_type}" "integer xresolution" [{width}] "integer yresolution" [{height}]\n'
-    head = head[: film.start()] + new_film + head[film.end():] if film else head + new_film
+    new_film = f'Film "{film_type}" "integer xresolution" [{width}] "integer yresolution" [{height}]'
+    if film:
+        kept = _drop_param(_drop_param(film_params, "xresolution"), "yresolution")
+        kept = re.sub(r'^[ \t]*Film\s+"[^"]*"', "", kept.strip()).strip()
+        head = head[: film.start()] + new_film + (" " + " ".join(kept.split()) if kept else "") \
+            + "\n" + head[film.end():]
+    else:
+        head += new_film + "\n"
+
     samp = _statement(head, "Sampler")
     name = sampler or (re.match(r'[ \t]*Sampler\s+"([^"]+)"', samp.group(0)).group(1) if samp else "halton")
-    if name == "stratified":
+    if name == "stratified":  # stratified ignores pixelsamples and -s
         n = max(1, round(spp ** 0.5))
-        new_samp = f'Sampler "stratified" "integer xsamples" [{n}] "integer ysamples" [{n}]\n'
+        new_samp = f'Sampler "stratified" "integer xsamples" [{n}] "integer ysamples" [{n}]'
     else:
-        new_samp = f'Sampler "{name}" "integer pixelsamples" [{spp}]\n'
-    head = head[: samp.start()] + new_samp + head[samp.end():] if samp else head + new_samp
+        new_samp = f'Sampler "{name}" "integer pixelsamples" [{spp}]'
+    if samp:
+        head = head[: samp.start()] + new_samp + "\n" + head[samp.end():]
+    else:
+        head += new_samp + "\n"
     return head + rest
 
 

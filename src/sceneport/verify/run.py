@@ -51,16 +51,55 @@ def _mitsuba(scene_file, workdir, width, spp, seed):
     return r.image, r.seconds
 
 
+# Mitsuba 3 reads 0.x files (it renames their properties) but lacks some 0.6
+# plugins and properties; those that change only noise or the output file,
+# not the expected image, are swapped or removed in a staged copy of the file.
+# Anything else Mitsuba 3 lacks fails the render, and the report says what.
+_MITSUBA06_SWAPS = {"sampler": {"halton": "independent", "hammersley": "independent", "sobol": "independent",
+                                "ldsampler": "independent"},
+                    "film": {"ldrfilm": "hdrfilm"},
+                    "integrator": {"bdpt": "path", "mlt": "path", "pssmlt": "path", "erpt": "path",
+                                   "photonmapper": "path", "ppm": "path", "sppm": "path", "vpl": "path"}}
+_MITSUBA06_ONLY = {"film": {"tonemapMethod", "gamma", "exposure", "key", "burn", "banner", "attachLog",
+                            "highQualityEdges", "fileFormat"},
+                   "integrator": {"strictNormals", "lightImage", "sampleDirect", "granularity"},
+                   "sampler": {"scramble", "dimension"}}
+
+
+def _mitsuba06(scene_file, workdir, width, spp, seed):
+    import xml.etree.ElementTree as ET
+
+    from .rs_pbrt import stage
+    root = ET.fromstring(Path(scene_file).read_bytes())
+    for tag, swaps in _MITSUBA06_SWAPS.items():
+        for el in root.iter(tag):
+            el.set("type", swaps.get(el.get("type", ""), el.get("type", "")))
+            for child in list(el):
+                if child.get("name") in _MITSUBA06_ONLY.get(tag, ()):
+                    el.remove(child)
+    staged = stage(Path(scene_file), Path(workdir), ET.tostring(root, encoding="unicode"))
+    return _mitsuba(staged, workdir, width, spp, seed)
+
+
+def _one_row_up(image):
+    """LuxCore's image sits one pixel lower than pbrt's and Mitsuba's at every
+    resolution (FORMAT-FACTS; a raster offset, not a camera difference).
+    Measured on the Bitterli cornell-box at 48 px, 64 spp, against rs_pbrt
+    and Mitsuba 3 renders of the same scene: mean abs diff 0.0193 -> 0.0066
+    with the row shift (noise 0.0045). The last row is repeated."""
+    return np.concatenate([image[1:], image[-1:]])
+
+
 def _luxcore(scene_file, workdir, width, spp, seed):
     from .luxcore_process import render  # pyluxcore in a child process: see there
     r = render(str(scene_file), width=width, spp=spp, seed=seed + 1)
-    return r.image, r.seconds
+    return _one_row_up(r.image), r.seconds
 
 
 def _luxrender(scene_file, workdir, width, spp, seed):
     from .luxcore_process import render
     r = render(str(scene_file), width=width, spp=spp, seed=seed + 1, lxs=True)
-    return r.image, r.seconds
+    return _one_row_up(r.image), r.seconds
 
 
 # The renderer of each format. Mitsuba 3 reads 0.x files itself (it upgrades
@@ -69,7 +108,7 @@ RENDERERS: dict[str, Renderer] = {
     "pbrt-v3": Renderer("rs_pbrt", _rs_pbrt, clamps=True),
     "pbrt-v4": Renderer("pbrt-v4", _pbrt_v4),
     "mitsuba-3": Renderer("mitsuba 3", _mitsuba),
-    "mitsuba-0.6": Renderer("mitsuba 3 (0.6 file)", _mitsuba),
+    "mitsuba-0.6": Renderer("mitsuba 3 (0.6 file)", _mitsuba06),
     "luxcore": Renderer("luxcore", _luxcore),
     "luxrender": Renderer("luxcore ParseLXS", _luxrender),
 }

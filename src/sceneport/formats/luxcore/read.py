@@ -414,7 +414,14 @@ class _Reader:
                     self.approx(pre + "asymmetry", f"volume '{name}': a per-channel asymmetry becomes its mean")
                 g = (g.r + g.g + g.b) / 3
             med = V.HomogeneousMedium(name=name, sigma_a=absorption, sigma_s=scattering, g=float(g))
-            self.bool(pre + "multiscattering", False)
+            # slg/volumes/homogenous.cpp: without multiscattering (the default) a
+            # ray that starts at a scattering event in the volume does not scatter
+            # again, it is only attenuated: single scattering
+            med.single_scattering = not self.bool(pre + "multiscattering", False)
+            if med.single_scattering and not _is_black(scattering):
+                self.diags.add("approximated", f"volume '{name}': LuxCore scatters only once in it "
+                               "(multiscattering 0); pbrt and Mitsuba scatter multiply, so they render "
+                               "it brighter", self.loc(pre + "type"), "warning", FMT)
         else:
             med = V.UnknownMedium(name=name, type=vtype, source_format="luxcore",
                                   params={p.name[len(pre):]: p.values for p in self.props.with_prefix(pre)})
@@ -708,6 +715,8 @@ class _Reader:
             if theta < 90.0:
                 self.approx(pre + "emission.theta", f"material '{name}': emission spread {theta} deg is not kept")
             self.int(pre + "emission.id", 0)
+            # a sampling choice (slg/lights/trianglelight.cpp): noise, not the image's expectation
+            self.string(pre + "emission.directlightsampling.type", "AUTO")
             self.float(pre + "emission.importance", 1.0)
             if self.props.get(pre + "emission.mapfile") or self.props.get(pre + "emission.iesfile"):
                 self.approx(pre + "emission.mapfile", f"material '{name}': emission maps / IES files are dropped")
@@ -877,14 +886,14 @@ class _Reader:
             light = L.SunLight(direction=self.vec3(pre + "dir", (0.0, 0.0, 1.0)),
                                turbidity=self.float(pre + "turbidity", 2.2),
                                size=max(1.0, self.float(pre + "relsize", 1.0)),
-                               # slg/lights/sunlight.cpp: LuxCore's own sun, not the
-                               # Hosek-Wilkie one (measured: assets/sky.py)
-                               model="luxcore")
-            # in the units of sky2 (LUXCORE_SKY2_SCALE times the canonical ones):
-            # measured in tests/test_sky.py (the corpus sky2 + sun scene)
-            from ...assets.sky import LUXCORE_SKY2_SCALE
+                               # slg/lights/sunlight.cpp: LuxRender v1's Preetham sun
+                               # (the same spectrum, its colour the spectrum's XYZ x 683)
+                               model="preetham")
+            # rendered with pyluxcore 2.11: preetham_sun_irradiance x PREETHAM_NITS_PER_UNIT x gain
+            # (assets/sky.py, tests/test_sky.py)
+            from ...assets.sky import PREETHAM_NITS_PER_UNIT
             grey, tint = _grey_and_tint(self.colour(pre + "gain", 1.0))
-            light.scale, light.params = grey * LUXCORE_SKY2_SCALE, {}
+            light.scale, light.params = grey * PREETHAM_NITS_PER_UNIT, {}
             if tint is not None:
                 light.params["luxcore:gain"] = tint
                 self.approx(pre + "gain", f"light '{name}': a coloured gain is kept for LuxCore only")
@@ -946,6 +955,12 @@ class _Reader:
             if self.props.with_prefix(f"scene.{legacy}."):
                 self.diags.add("unsupported", f"the legacy 'scene.{legacy}' syntax is not supported",
                                self.props.with_prefix(f"scene.{legacy}.")[0].loc, "warning", FMT)
+
+
+def _is_black(v) -> bool:
+    if isinstance(v, (int, float)):
+        return v == 0
+    return isinstance(v, RGB) and v.r == v.g == v.b == 0
 
 
 def _grey_and_tint(gain):

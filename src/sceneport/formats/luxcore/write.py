@@ -15,7 +15,7 @@ import os
 import numpy as np
 
 from ...assets.ply import write_ply
-from ...diagnostics import Diagnostics
+from ...diagnostics import Diagnostics, SceneError
 from ...output import Output
 from ...scene import lights as L
 from ...scene import materials as M
@@ -65,6 +65,31 @@ class _Writer:
         self.written_textures: set[str] = set()
         self.material_variants: dict[tuple, str] = {}
         self.mesh_files: dict[int, str] = {}
+        # (kind, source name) -> the name written (`_safe`, unique per kind); the
+        # scene's own names are registered first, in sorted order, so that they
+        # keep the plain form and the result does not depend on the writing order
+        self.names: dict[tuple[str, str], str] = {}
+        self.taken: set[tuple[str, str]] = set()
+        for kind, table in (("texture", scene.textures), ("material", scene.materials), ("volume", scene.media)):
+            for n in sorted(table):
+                self.id(kind, n)
+
+    def id(self, kind: str, name: str) -> str:
+        """The name written for `name` of `kind`: only what LuxCore's property
+        names accept (a '.' splits the key: "Syntax error in texture name"),
+        unique among the names of that kind, the same for every use."""
+        key = (kind, name)
+        if key not in self.names:
+            base = _safe(name) or kind
+            safe, n = base, 2
+            while (kind, safe) in self.taken:
+                safe, n = f"{base}_{n}", n + 1
+            self.taken.add((kind, safe))
+            self.names[key] = safe
+            if safe != name:
+                self.diags.add("approximated", f"{kind} '{name}' written as '{safe}' (LuxCore names take only "
+                               "letters, digits and '_')", None, "note", FMT)
+        return self.names[key]
 
     def warn(self, code: str, message: str) -> None:
         self.diags.add(code, message, None, "warning", FMT)
@@ -112,7 +137,7 @@ class _Writer:
         """A texture-valued parameter: a constant or the name of a texture."""
         if isinstance(v, T.TextureRef):
             if v.name in self.written_textures:
-                return v.name
+                return self.id("texture", v.name)
             self.warn("dropped", f"{what}: texture '{v.name}' could not be written; the default {default} is used")
             return default
         return self.colour(v, what)
@@ -246,13 +271,13 @@ class _Writer:
             self.put("scene.camera.shutteropen", num(cam.shutter_open))
             self.put("scene.camera.shutterclose", num(cam.shutter_close))
         if cam.medium and cam.medium in self.scene.media:
-            self.put("scene.camera.volume", quote(cam.medium))
+            self.put("scene.camera.volume", quote(self.id("volume", cam.medium)))
 
     # ---------------------------------------------------------------- media
     def media(self) -> None:
         for name in sorted(self.scene.media):
             med = self.scene.media[name]
-            pre = f"scene.volumes.{name}."
+            pre = f"scene.volumes.{self.id('volume', name)}."
             if not isinstance(med, V.HomogeneousMedium) or med.preset:
                 if isinstance(med, V.UnknownMedium) and med.source_format == "luxcore":
                     self.put(pre + "type", quote(med.type))
@@ -275,6 +300,9 @@ class _Writer:
                 self.put(pre + "absorption", self.colour(med.sigma_a, what, med.scale))
                 self.put(pre + "scattering", self.colour(med.sigma_s, what, med.scale))
                 self.put(pre + "asymmetry", nums((med.g,) * 3))
+                # LuxCore's default is single scattering (slg/volumes/homogenous.cpp);
+                # other renderers' media scatter multiply
+                self.put(pre + "multiscattering", "0" if getattr(med, "single_scattering", False) else "1")
             if not _is_zero(med.emission):
                 self.put(pre + "emission", self.colour(med.emission, what, med.emission_scale))
 
@@ -310,7 +338,7 @@ class _Writer:
         self.put(pre + "mapping.uvdelta", nums((m.du, sem.flip_v_offset(m.sv, m.dv))))
 
     def texture(self, name: str, tex) -> None:
-        pre = f"scene.textures.{name}."
+        pre = f"scene.textures.{self.id('texture', name)}."
         what = f"texture '{name}'"
         if isinstance(tex, T.ImageTexture):
             self.put(pre + "type", '"imagemap"')
@@ -413,7 +441,7 @@ class _Writer:
         self.roughness(pre, mat.roughness, what)
 
     def material_body(self, name: str, mat: M.Material) -> None:
-        pre = f"scene.materials.{name}."
+        pre = f"scene.materials.{self.id('material', name)}."
         what = f"material '{name}'"
         if isinstance(mat, M.Diffuse):
             rough = not (isinstance(mat.sigma, (int, float)) and mat.sigma == 0)
@@ -456,8 +484,8 @@ class _Writer:
         elif isinstance(mat, M.Mix):
             # LuxCore's amount weights material2, as the canonical Mix (FORMAT-FACTS "Mix weights")
             self.put(pre + "type", '"mix"')
-            self.put(pre + "material1", quote(mat.materials[0]))
-            self.put(pre + "material2", quote(mat.materials[1]))
+            self.put(pre + "material1", quote(self.id("material", mat.materials[0])))
+            self.put(pre + "material2", quote(self.id("material", mat.materials[1])))
             self.put(pre + "amount", self.value(mat.amount, what))
         elif isinstance(mat, M.Interface):
             self.put(pre + "type", '"null"')
@@ -470,8 +498,8 @@ class _Writer:
                                             mat.transmittance, what))
         elif isinstance(mat, M.TwoSided):
             self.put(pre + "type", '"twosided"')
-            self.put(pre + "frontmaterial", quote(mat.front))
-            self.put(pre + "backmaterial", quote(mat.back or mat.front))
+            self.put(pre + "frontmaterial", quote(self.id("material", mat.front)))
+            self.put(pre + "backmaterial", quote(self.id("material", mat.back or mat.front)))
         elif isinstance(mat, M.Principled):
             self.put(pre + "type", '"disney"')
             for key, attr in (("basecolor", "base_color"), ("metallic", "metallic"), ("roughness", "roughness"),
@@ -500,9 +528,9 @@ class _Writer:
                 and self.scene.textures[n].filename == mat.normal_map
                 and self.scene.textures[n].encoding == "linear"]
         if mat.normal_map and same:
-            self.put(pre + "normaltex", same[0])
+            self.put(pre + "normaltex", self.id("texture", same[0]))
         elif mat.normal_map:
-            tex = f"{name}__normalmap"
+            tex = self.id("texture", f"{name}__normalmap")
             self.lines_before.append(f'scene.textures.{tex}.type = "imagemap"')
             self.lines_before.append(f"scene.textures.{tex}.file = {quote(self.copy_file(mat.normal_map, 'textures'))}")
             self.lines_before.append(f"scene.textures.{tex}.gamma = 1")
@@ -526,8 +554,8 @@ class _Writer:
             base = "__sceneport_default"
             if base not in self.scene.materials and base not in self.material_variants.values():
                 self.material_variants[("__default",)] = base
-                self.put(f"scene.materials.{base}.type", '"matte"')
-                self.put(f"scene.materials.{base}.kd", "0.5")
+                self.put(f"scene.materials.{self.id('material', base)}.type", '"matte"')
+                self.put(f"scene.materials.{self.id('material', base)}.kd", "0.5")
         em, media, alpha = shape.emission, shape.media, shape.alpha
         if em is None and media is None and alpha is None:
             return base
@@ -537,7 +565,7 @@ class _Writer:
             return self.material_variants[key]
         name = base if self._only_user(shape, base) else f"{base}__{shape.name or 'shape'}{index}"
         self.material_variants[key] = name
-        pre = f"scene.materials.{name}."
+        pre = f"scene.materials.{self.id('material', name)}."
         if name != base:
             self.diags.add("approximated", f"shape '{shape.name or index}': material '{base}' copied as '{name}' to "
                            "carry the shape's emission, media or cut-out (LuxCore keeps them on materials)",
@@ -553,15 +581,21 @@ class _Writer:
                 # L = colour*gain*P*eff/(Y*pi*A): pbrt-v4's power definition (semantics.py)
                 self.put(pre + "emission.power", num(em.power))
                 self.put(pre + "emission.efficiency", "1")
+            # slg/lights/trianglelight.cpp IsDirectLightSamplingEnabled: with the
+            # default AUTO, a mesh of more than 24 triangles is never sampled as a
+            # light, only hit (a tessellated sphere light then lights the scene
+            # by fireflies alone: killeroo-simple 24x darker). pbrt and Mitsuba
+            # always sample emitters.
+            self.put(pre + "emission.directlightsampling.type", '"ENABLED"')
             if em.two_sided:
                 self.warn("approximated", f"{what}: two-sided emission is one-sided in LuxCore")
             if em.filename:
                 self.warn("dropped", f"{what}: an emission image is not written")
         if media is not None:
             if media.inside:
-                self.put(pre + "volume.interior", quote(media.inside))
+                self.put(pre + "volume.interior", quote(self.id("volume", media.inside)))
             if media.outside:
-                self.put(pre + "volume.exterior", quote(media.outside))
+                self.put(pre + "volume.exterior", quote(self.id("volume", media.outside)))
         if alpha is not None:
             self.put(pre + "transparency", self.value(alpha, what, "1"))
         return name
@@ -625,23 +659,23 @@ class _Writer:
                 continue
             for s in g.shapes:
                 entries.append((s, np.asarray(inst.transform) @ np.asarray(s.transform)))
-        used: set[str] = set()
+        used: set = set()  # source names already written: a repeated one gets its position
         for i, (shape, xf) in enumerate(entries):
             if shape.transform_end is not None:
                 self.warn("dropped", f"shape '{shape.name}': motion blur is not written")
             mesh = self.mesh_of(shape)
             if mesh is None:
                 continue
-            name = _safe(shape.name) or f"shape{i}"
-            if name in used:
-                name = f"{name}_{i}"
-            used.add(name)
+            # the i-th entry: a repeated source name (instances) gets its position
+            name = self.id("object", f"{shape.name}_{i}" if shape.name in used else shape.name or f"shape{i}")
+            if shape.name:
+                used.add(shape.name)
             mat = self.variant(shape, i)
             pre = f"scene.objects.{name}."
             # objects after every texture and material line, as LuxCore's own files
             # are laid out (definitions before their users)
             self.object_lines.append(f"{pre}ply = {quote(self.ply_for(shape, mesh, name))}")
-            self.object_lines.append(f"{pre}material = {quote(mat)}")
+            self.object_lines.append(f"{pre}material = {quote(self.id('material', mat))}")
             if not np.allclose(xf, np.eye(4)):
                 self.object_lines.append(f"{pre}transformation = "
                                          f"{nums(np.asarray(xf, dtype=np.float64).T.reshape(-1))}")
@@ -649,7 +683,7 @@ class _Writer:
     # ---------------------------------------------------------------- lights
     def lights(self) -> None:
         for i, light in enumerate(self.scene.lights):
-            name = _safe(light.name) or f"light{i}"
+            name = self.id("light", light.name or f"light{i}")
             pre = f"scene.lights.{name}."
             m = np.asarray(light.transform, dtype=np.float64)
             what = f"light '{name}'"
@@ -690,11 +724,7 @@ class _Writer:
                 self.put(pre + "dir", nums(light.direction))
                 self.put(pre + "turbidity", num(light.turbidity))
                 self.put(pre + "relsize", num(light.size))
-                from ...assets.sky import LUXCORE_SKY2_SCALE  # the sun shares sky2's units (read.py)
-                self.put(pre + "gain", self.spectrum(light.params.get("luxcore:gain", 1.0), what,
-                                                     light.scale / LUXCORE_SKY2_SCALE))
-                if light.model != "luxcore":  # slg/lights/sunlight.cpp is not the Hosek-Wilkie sun
-                    self.warn("approximated", f"{what}: a {light.model} sun written as LuxCore's sun")
+                self.put(pre + "gain", self.sun_gain(light, what))
             elif isinstance(light, L.SkyLight):
                 self.put(pre + "type", '"sky2"')
                 self.put(pre + "dir", nums(light.direction))
@@ -724,8 +754,38 @@ class _Writer:
                 continue
             # an environment map's orientation (LuxCore's equirect frame is the
             # canonical one, FORMAT-FACTS); sun and sky take world directions
-            if isinstance(light, L.EnvironmentLight) and light.filename and not np.allclose(m, np.eye(4)):
+            if isinstance(light, L.EnvironmentLight) and (light.filename or light.image is not None) \
+                    and not np.allclose(m, np.eye(4)):
                 self.put(pre + "transformation", nums(m.T.reshape(-1)))
+
+    def sun_gain(self, sun: L.SunLight, what: str) -> str:
+        """LuxCore's sun is the Preetham sun (slg/lights/sunlight.cpp), rendering
+        preetham_sun_irradiance x PREETHAM_NITS_PER_UNIT x gain (measured,
+        assets/sky.py). Another model gets the per-channel gain that gives
+        its own irradiance (the colour and the disk's profile differ)."""
+        from ...assets import sky as SKY
+        tint = sun.params.get("luxcore:gain", 1.0)
+        if sun.model == "preetham":
+            return self.spectrum(tint, what, sun.scale / SKY.PREETHAM_NITS_PER_UNIT)
+        up = np.asarray(sun.up, np.float64) / np.linalg.norm(sun.up)
+        d = np.asarray(sun.direction, np.float64) / np.linalg.norm(sun.direction)
+        elevation = math.asin(max(-1.0, min(1.0, float(d @ up))))
+        preetham = SKY.preetham_sun_irradiance(elevation, sun.turbidity) * SKY.PREETHAM_NITS_PER_UNIT
+        try:
+            wanted = SKY.hosek_wilkie_sun_irradiance(elevation, sun.turbidity) * sun.scale \
+                if sun.model == "hosek-wilkie" else None
+        except SceneError:  # the Hosek-Wilkie data is not installed (no mitsuba wheel)
+            wanted = None
+        if wanted is None or not np.all(preetham > 0):
+            self.warn("approximated", f"{what}: a {sun.model} sun written as LuxCore's Preetham sun "
+                      "with the canonical scale")
+            return self.spectrum(tint, what, sun.scale / SKY.PREETHAM_NITS_PER_UNIT)
+        gain = wanted / preetham
+        self.warn("approximated", f"{what}: a Hosek-Wilkie sun written as LuxCore's Preetham sun of the same "
+                  f"irradiance (gain {nums(gain)} per channel; the spectrum within a channel differs)")
+        if tint != 1.0:
+            self.warn("dropped", f"{what}: the coloured gain of the source sun is not written")
+        return nums(gain)
 
     def _power(self, pre: str, light: L.Light) -> None:
         if light.power is not None:
@@ -733,6 +793,20 @@ class _Writer:
             self.put(pre + "efficiency", "1")
 
     def environment(self, pre: str, light: L.EnvironmentLight, what: str) -> None:
+        if light.filename is None and light.image is not None:
+            # an in-memory map (a baked sky, resampled rows): linear float, written as EXR
+            from ...assets.envmap import equal_area_to_equirect
+            from ...assets.images import write_image
+            img = np.asarray(light.image, np.float32)
+            if light.mapping == "equal-area":
+                img = equal_area_to_equirect(img)
+            rel = self.out.unique(f"textures/{_safe(light.image_name or light.name or 'environment')}.exr")
+            write_image(self.out.path(rel), img)
+            self.put(pre + "type", '"infinite"')
+            self.put(pre + "file", quote(rel))
+            self.put(pre + "gamma", "1")
+            self.put(pre + "gain", self.spectrum(light.radiance, what, light.scale))
+            return
         if light.filename is None:
             self.put(pre + "type", '"constantinfinite"')
             self.put(pre + "color", self.spectrum(light.radiance, what, light.scale))
@@ -811,8 +885,11 @@ def _is_zero(v) -> bool:
 
 
 def _safe(name: str) -> str:
-    """A name LuxCore accepts as one property-name component."""
-    return "".join(c if c.isalnum() or c in "_-" else "_" for c in name or "")
+    """A name LuxCore accepts as one property-name component and as a
+    texture reference: ASCII letters, digits and '_' ('.' splits the
+    property key, luxrays/utils/properties.cpp; measured with pyluxcore 2.11:
+    a texture named "7" is still found by name, not read as a constant)."""
+    return "".join(c if (c.isascii() and c.isalnum()) or c == "_" else "_" for c in name or "")
 
 
 def tessellate_sphere(radius: float, n_theta: int = 48, n_phi: int = 96) -> S.MeshData:
@@ -850,5 +927,12 @@ def tessellate_disk(radius: float, inner: float, height: float, n: int = 96) -> 
 def write(scene: Scene, out: Output, diagnostics: Diagnostics, main_name: str = "scene.cfg") -> str:
     if not main_name.endswith(".cfg"):
         main_name = os.path.splitext(main_name)[0] + ".cfg"
+    from ...passes.envmap import center_rows
+    from ...passes.sky import bake_sky_lights
+    # LuxCore reads equirect rows at their centres, like pbrt (passes/envmap.py)
+    scene = center_rows(scene, diagnostics, target="luxcore")
+    # pyluxcore 2.11 has sky2 (Hosek-Wilkie) and sun (Preetham) but no Preetham
+    # sky (slg/scene/parselights.cpp): that one is baked into an infinite light
+    scene = bake_sky_lights(scene, diagnostics, target="luxcore", models=("preetham",), kinds=(L.SkyLight,))
     _Writer(scene, out, diagnostics, main_name).run()
     return main_name

@@ -35,7 +35,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from ...diagnostics import Diagnostics, SceneError, SourceLoc
+from ...diagnostics import Diagnostics, SceneError
 from ...scene import camera as cam
 from ...scene import lights as L
 from ...scene import materials as M
@@ -46,6 +46,7 @@ from ...scene.scene import Scene
 from ...scene.spectra import RGB, Blackbody, NamedSpectrum, SampledSpectrum, blackbody_peak_over_luminance
 from ..pbrt import transforms as X
 from ..pbrt.parser import Directive, Param, ParamSet
+from ..pbrt.scene_api import DirectiveReader, keep_rest, plain, quadric, report_unused, tri_indices
 from .syntax import LxsParser
 
 FORMAT = "luxrender"
@@ -108,10 +109,11 @@ class _Fresnel:
     params: dict = field(default_factory=dict)
 
 
-class _Reader:
+class _Reader(DirectiveReader):
+    format_name = FORMAT
+
     def __init__(self, path: str, diags: Diagnostics):
-        self.path = path
-        self.diags = diags
+        super().__init__(path, diags)
         self.scene = Scene(base_dir=os.path.dirname(os.path.abspath(path)), source_format=FORMAT)
         o = self.scene.options
         # LuxRender v1 defaults when a directive is absent: fleximage 800x600
@@ -122,14 +124,8 @@ class _Reader:
         o.integrator = cam.Integrator("path", 16)
         o.camera = cam.Camera(fov=90.0, fov_axis="smaller")
         self.gs = _GState(ctm=[np.eye(4), np.eye(4)])
-        self.stack: list[tuple[str, _GState, Directive]] = []
-        self.named_cs: dict[str, list] = {}
-        self.tex_keys: dict[tuple[str, str], str] = {}
         self.fresnel: dict[str, _Fresnel] = {}
         self.volume_ior: dict[str, float] = {}
-        self.anon = 0
-        self.group: S.ObjectGroup | None = None
-        self.in_world = False
         self.motion: tuple[list, list, Directive] | None = None  # (times, transforms, directive)
         self.glass2_shapes: list[S.Shape] = []
         self.glass2_materials: set[str] = set()
@@ -137,21 +133,14 @@ class _Reader:
 
     # ---------------------------------------------------------------- helpers
 
-    def warn(self, code, message, loc, severity="warning"):
-        self.diags.add(code, message, loc, severity, (FORMAT,))
-
     def _apply(self, m):
         if self.motion is not None:
             self.motion[1].append(m)
             return
         self.gs.ctm = [c @ m for c in self.gs.ctm]
 
-    def _transforms(self):
-        m0, m1 = self.gs.ctm
-        return m0.copy(), (None if np.array_equal(m0, m1) else m1.copy())
-
-    def _resolve(self, fn):
-        return fn if os.path.isabs(fn) else os.path.join(self.scene.base_dir, fn)
+    # LuxRender's camera frame is pbrt's mirrored (see the top of this module).
+    _look_at = staticmethod(lux_look_at)
 
     def colour(self, p: Param):
         if p.type == "color":
@@ -171,20 +160,9 @@ class _Reader:
             raise SceneError(f"undefined {'float' if kind == 'float' else 'color'} texture '{name}'", p.loc)
         return key
 
-    def value(self, ps: ParamSet, name, default, kind="spectrum"):
-        """A material/texture parameter: "color"/"float" value or "texture"."""
-        types = ("float", "texture") if kind == "float" else ("color", "texture", "float")
-        p = ps.find(name, types)
-        if p is None:
-            return default
-        if p.type == "texture":
-            if len(p.values) != 1:
-                raise SceneError(f"parameter {p.decl}: expected one texture name", p.loc)
-            return T.TextureRef(self.tex_key(p.values[0], kind, p))
-        if kind == "float":
-            if len(p.values) != 1:
-                raise SceneError(f"parameter {p.decl}: expected one value, got {len(p.values)}", p.loc)
-            return float(p.values[0])
+    colour_types = ("color", "texture", "float")
+
+    def _colour_value(self, p: Param):
         return self.colour(p)
 
     def roughness(self, ps, default) -> M.Roughness:
@@ -300,11 +278,7 @@ class _Reader:
             return M.TwoSided(**base, front=front, back=back)
         if mtype in ("null", "none", ""):
             return M.Interface(**base)
-        params = {}
-        for p in ps:
-            if not p.looked_up:
-                p.looked_up = True
-                params[f"{p.type} {p.name}"] = _plain(p.values)
+        params = keep_rest(ps)
         if mtype not in KEPT_MATERIALS:
             self.warn("unknown-type", f"material \"{mtype}\" is not a LuxRender v1 material; kept as unknown", d.loc)
         return M.Unknown(**base, type=mtype, source_format=FORMAT, params=params)
@@ -382,11 +356,7 @@ class _Reader:
         elif cls == "blackbody":  # textures/blackbody.cpp; read as peak-normalised (not checked)
             tex = T.ConstantTexture(key, kind, value=Blackbody(ps.float("temperature", 6500.0), "peak"))
         else:
-            params = {}
-            for p in ps:
-                if not p.looked_up:
-                    p.looked_up = True
-                    params[f"{p.type} {p.name}"] = _plain(p.values)
+            params = keep_rest(ps)
             tex = T.ProceduralTexture(key, kind, type=cls, source_format=FORMAT, params=params)
         self.tex_keys[(kind, name)] = key
         self.scene.textures[key] = tex
@@ -509,11 +479,7 @@ class _Reader:
         elif ltype in ("sun", "sky", "sky2", "sunsky", "sunsky2"):
             self._sun_sky(ltype, ps, m0, d)
         else:
-            params = {}
-            for p in ps:
-                if not p.looked_up:
-                    p.looked_up = True
-                    params[f"{p.type} {p.name}"] = _plain(p.values)
+            params = keep_rest(ps)
             self.warn("unknown-type", f"light \"{ltype}\" has no canonical type; kept as unknown", d.loc)
             self.scene.lights.append(L.UnknownLight(transform=m0, type=ltype, source_format=FORMAT, params=params))
 
@@ -575,43 +541,27 @@ class _Reader:
         if self.gs.area_light is not None and not portal:
             common["emission"] = self.area_emission(*self.gs.area_light)
         ps.string("name")
-        if stype in ("trianglemesh", "mesh"):
+        if stype in ("sphere", "disk", "cylinder"):
+            shape = quadric(stype, ps, common)
+        elif stype in ("trianglemesh", "mesh"):
             shape = self._mesh(stype, ps, d, common)
         elif stype == "plymesh":
             fn = ps.string("filename")
             if fn is None:
                 raise SceneError("plymesh: needs \"string filename\"", d.loc)
-            full = self._resolve(fn)
-            if not os.path.exists(full):
-                raise SceneError(f"plymesh: mesh file not found: '{fn}'", ps.find("filename").loc)
-            self.scene.source_files.append(full)
-            from ...assets.ply import read_ply
+            mesh = self._ply_mesh(fn, ps.find("filename").loc)
             if ps.bool("smooth", False):
                 self.warn("dropped", "plymesh \"smooth\" (computed vertex normals) is not kept", d.loc, "note")
             self._subdiv_params(ps, d)
-            shape = S.TriangleMesh(**common, mesh=S.MeshData(loader=lambda f=full: read_ply(f), source_file=fn,
-                                                             source_format="ply"))
-        elif stype == "sphere":
-            shape = S.Sphere(**common, radius=ps.float("radius", 1.0), z_min=ps.float("zmin"), z_max=ps.float("zmax"),
-                             phi_max=ps.float("phimax", 360.0))
-        elif stype == "disk":
-            shape = S.Disk(**common, radius=ps.float("radius", 1.0), inner_radius=ps.float("innerradius", 0.0),
-                           height=ps.float("height", 0.0), phi_max=ps.float("phimax", 360.0))
-        elif stype == "cylinder":
-            shape = S.Cylinder(**common, radius=ps.float("radius", 1.0), z_min=ps.float("zmin", -1.0),
-                               z_max=ps.float("zmax", 1.0), phi_max=ps.float("phimax", 360.0))
+            shape = S.TriangleMesh(**common, mesh=mesh)
         elif stype == "loopsubdiv":  # shapes/loopsubdiv.cpp: nlevels 3
             idx, pts = ps.ints("indices"), ps.vectors("P", ("point",), 3)
             if idx is None or pts is None:
                 raise SceneError("loopsubdiv: needs \"integer indices\" and \"point P\"", d.loc)
-            shape = S.SubdivisionSurface(**common, mesh=S.MeshData(pts, _tri_indices(idx, len(pts), d)),
+            shape = S.SubdivisionSurface(**common, mesh=S.MeshData(pts, tri_indices(idx, len(pts), d)),
                                          levels=ps.int("nlevels", 3))
         else:
-            params = {}
-            for p in ps:
-                if not p.looked_up:
-                    p.looked_up = True
-                    params[f"{p.type} {p.name}"] = _plain(p.values)
+            params = keep_rest(ps)
             self.warn("unknown-type", f"shape \"{stype}\" has no canonical type; kept as unknown", d.loc)
             shape = S.UnknownShape(**common, type=stype, source_format=FORMAT, params=params)
         if portal:
@@ -619,7 +569,7 @@ class _Reader:
             return
         if shape.material in self.glass2_materials and shape.media is not None:
             self.glass2_shapes.append(shape)
-        (self.group.shapes if self.group is not None else self.scene.shapes).append(shape)
+        (self.current_group.shapes if self.current_group is not None else self.scene.shapes).append(shape)
 
     def _default_material(self) -> str:
         """A shape without a material gets a default matte (core/context.cpp
@@ -641,12 +591,12 @@ class _Reader:
         quads = ps.ints("quadindices")
         parts = []
         if tris is not None:
-            parts.append(_tri_indices(tris, len(pts), d))
+            parts.append(tri_indices(tris, len(pts), d))
         if quads is not None:
             if quads.size % 4:
                 raise SceneError(f"{stype}: {quads.size} quad indices is not a multiple of 4", d.loc)
             q = quads.reshape(-1, 4)
-            parts.append(_tri_indices(np.concatenate([q[:, [0, 1, 2]], q[:, [0, 2, 3]]]).ravel(), len(pts), d))
+            parts.append(tri_indices(np.concatenate([q[:, [0, 1, 2]], q[:, [0, 2, 3]]]).ravel(), len(pts), d))
         if not parts:
             if len(pts) != 3:
                 raise SceneError(f"{stype}: needs \"integer indices\" (or triindices/quadindices)", d.loc)
@@ -735,10 +685,7 @@ class _Reader:
             c.params["mapping"] = "equirect"
         elif ctype == "realistic":
             c.projection = "realistic"
-            for p in ps:
-                if not p.looked_up:
-                    p.looked_up = True
-                    c.params[f"luxrender:{p.type} {p.name}"] = _plain(p.values)
+            c.params.update(keep_rest(ps, "luxrender:"))
         else:
             raise SceneError(f"Camera: unknown type \"{ctype}\"", d.loc)
         self.scene.options.camera = c
@@ -768,7 +715,7 @@ class _Reader:
         for p in ps:
             if p.name.startswith(kernel + "_") or p.name in ("gamma", "cameraresponse"):
                 p.looked_up = True
-                kept[p.name] = _plain(p.values)[0] if len(p.values) == 1 else _plain(p.values)
+                kept[p.name] = plain(p.values)[0] if len(p.values) == 1 else plain(p.values)
         for k, val in sorted(kept.items()):
             f.params[f"luxrender:{k}"] = val
         if kernel == "linear":
@@ -805,10 +752,7 @@ class _Reader:
         s.kind = {"random": "independent", "lowdiscrepancy": "sobol", "sobol": "sobol"}.get(kind, "independent")
         if kind in ("metropolis", "erpt"):
             s.params["luxrender:sampler"] = kind
-            for p in ps:
-                if not p.looked_up:
-                    p.looked_up = True
-                    s.params[f"luxrender:{p.type} {p.name}"] = _plain(p.values)
+            s.params.update(keep_rest(ps, "luxrender:"))
             self.warn("approximated", f"sampler \"{kind}\" (Metropolis) is read as independent sampling", d.loc, "note")
         elif kind not in ("random", "lowdiscrepancy", "sobol"):
             self.warn("approximated", f"sampler \"{kind}\" read as independent", d.loc)
@@ -840,10 +784,7 @@ class _Reader:
         else:
             i.kind = {"sppm": "sppm"}.get(kind, "path")
             i.params["luxrender:surfaceintegrator"] = kind
-            for p in ps:
-                if not p.looked_up:
-                    p.looked_up = True
-                    i.params[f"luxrender:{p.type} {p.name}"] = _plain(p.values)
+            i.params.update(keep_rest(ps, "luxrender:"))
             self.warn("approximated", f"surface integrator \"{kind}\" read as {i.kind}", d.loc, "note")
 
     def volume_integrator(self, d: Directive):
@@ -897,32 +838,21 @@ class _Reader:
                 g = (g.r + g.g + g.b) / 3
             med = MD.HomogeneousMedium(**common, sigma_a=col("sigma_a", 1.0), sigma_s=col("sigma_s", 0.0), g=float(g))
         else:
-            params = {}
-            for p in ps:
-                if not p.looked_up:
-                    p.looked_up = True
-                    params[f"{p.type} {p.name}"] = _plain(p.values)
+            params = keep_rest(ps)
             self.warn("unknown-type", f"volume \"{vtype}\" has no canonical type; kept as unknown", d.loc)
             med = MD.UnknownMedium(**common, type=vtype, source_format=FORMAT, params=params)
         self.scene.media[name] = med
 
     # ------------------------------------------------------------- the driver
 
-    def run(self, directives) -> Scene:
-        for d in directives:
-            getattr(self, "_d_" + d.name)(d)
+    def _check_closed(self):
         if self.motion is not None:
             raise SceneError("MotionBegin without MotionEnd", self.motion[2].loc)
-        if self.stack:
-            kind, _, d = self.stack[-1]
-            raise SceneError(f"{kind}Begin without a matching {kind}End", d.loc)
-        if self.group is not None:
-            raise SceneError("ObjectBegin without ObjectEnd", None)
-        if not self.in_world:
-            raise SceneError("no WorldBegin: the file has no scene description", SourceLoc(self.path))
+        super()._check_closed()
+
+    def _finish(self):
         self._glass2()
         self._default_window()
-        return self.scene
 
     def _default_window(self):
         """A screen window equal to LuxRender's default for the film's aspect
@@ -950,55 +880,14 @@ class _Reader:
             done[s.material] = eta
             mat.eta = eta
 
-    def _d_Include(self, d):
-        pass
-
     def _d_SearchPath(self, d):
         self.warn("unsupported", "SearchPath is not followed; files are looked up next to the scene", d.loc)
-
-    def _d_WorldBegin(self, d):
-        if self.in_world:
-            raise SceneError("WorldBegin inside the world block", d.loc)
-        self.in_world = True
-        self.gs.ctm = [np.eye(4), np.eye(4)]
-        self.named_cs["world"] = [np.eye(4), np.eye(4)]
 
     def _d_WorldEnd(self, d):
         pass
 
-    def _d_AttributeBegin(self, d):
-        self.stack.append(("Attribute", self.gs.copy(), d))
-
-    def _d_AttributeEnd(self, d):
-        if not self.stack or self.stack[-1][0] != "Attribute":
-            raise SceneError("AttributeEnd without a matching AttributeBegin", d.loc)
-        self.gs = self.stack.pop()[1]
-
-    def _d_TransformBegin(self, d):
-        self.stack.append(("Transform", self.gs.copy(), d))
-
-    def _d_TransformEnd(self, d):
-        if not self.stack or self.stack[-1][0] != "Transform":
-            raise SceneError("TransformEnd without a matching TransformBegin", d.loc)
-        self.gs.ctm = self.stack.pop()[1].ctm
-
     def _d_Identity(self, d):
         self.gs.ctm = [np.eye(4), np.eye(4)]
-
-    def _d_Translate(self, d):
-        self._apply(X.translate(*d.args))
-
-    def _d_Scale(self, d):
-        self._apply(X.scale(*d.args))
-
-    def _d_Rotate(self, d):
-        self._apply(X.rotate(*d.args))
-
-    def _d_LookAt(self, d):
-        try:
-            self._apply(lux_look_at(d.args[0:3], d.args[3:6], d.args[6:9]))
-        except ValueError as e:
-            raise SceneError(str(e), d.loc) from None
 
     def _d_Transform(self, d):
         m = X.from_pbrt_matrix(d.args[0])
@@ -1006,12 +895,6 @@ class _Reader:
             self.motion[1].append(m)
         else:
             self.gs.ctm = [m.copy(), m.copy()]
-
-    def _d_ConcatTransform(self, d):
-        self._apply(X.from_pbrt_matrix(d.args[0]))
-
-    def _d_CoordinateSystem(self, d):
-        self.named_cs[d.args[0]] = [m.copy() for m in self.gs.ctm]
 
     def _d_CoordSysTransform(self, d):
         cs = self.named_cs.get(d.args[0])
@@ -1039,29 +922,6 @@ class _Reader:
         self.gs.ctm = [self.gs.ctm[0] @ mats[0], self.gs.ctm[1] @ mats[-1]]
         self.scene.options.transform_times = (float(times[0]), float(times[-1]))
 
-    def _d_ReverseOrientation(self, d):
-        self.gs.reverse = not self.gs.reverse
-
-    def _render_option(self, d):
-        if self.in_world:
-            raise SceneError(f"{d.name} is not allowed inside the world block", d.loc)
-
-    def _d_Camera(self, d):
-        self._render_option(d)
-        self.camera(d)
-
-    def _d_Film(self, d):
-        self._render_option(d)
-        self.film(d)
-
-    def _d_PixelFilter(self, d):
-        self._render_option(d)
-        self.pixel_filter(d)
-
-    def _d_Sampler(self, d):
-        self._render_option(d)
-        self.sampler(d)
-
     def _d_SurfaceIntegrator(self, d):
         self._render_option(d)
         self.integrator(d)
@@ -1081,7 +941,7 @@ class _Reader:
         self.scene.options.params["luxrender:renderer"] = d.args[0]
         for p in d.params:
             p.looked_up = True
-            self.scene.options.params[f"luxrender:renderer:{p.type} {p.name}"] = _plain(p.values)
+            self.scene.options.params[f"luxrender:renderer:{p.type} {p.name}"] = plain(p.values)
 
     def _d_MakeNamedVolume(self, d):
         self.volume(d)
@@ -1109,39 +969,8 @@ class _Reader:
             self.scene.options.params["luxrender:lightgroups"] = True
             self.warn("dropped", "light groups are not kept; every light renders in one image", d.loc, "note")
 
-    def _d_Texture(self, d):
-        self.texture(d)
-
-    def _d_Material(self, d):
-        self.anon += 1
-        name = f"material-{self.anon}"
-        self.scene.materials[name] = self.material(d.args[0], d.params, name, d)
-        self.gs.material = name
-
-    def _d_MakeNamedMaterial(self, d):
-        name = d.args[0]
-        mtype = d.params.string("type")
-        if mtype is None:
-            raise SceneError(f"MakeNamedMaterial \"{name}\": needs \"string type\"", d.loc)
-        if name in self.scene.materials:
-            self.warn("duplicate", f"material \"{name}\" redefined; the later definition is used", d.loc)
-        self.scene.materials[name] = self.material(mtype, d.params, name, d)
-
-    def _d_NamedMaterial(self, d):
-        if d.args[0] not in self.scene.materials:
-            raise SceneError(f"NamedMaterial: material \"{d.args[0]}\" is not defined", d.loc)
-        self.gs.material = d.args[0]
-
-    def _d_LightSource(self, d):
-        self.light(d)
-
     def _d_AreaLightSource(self, d):
         self.gs.area_light = (d.params, d)
-
-    def _d_Shape(self, d):
-        if not self.in_world:
-            raise SceneError("Shape before WorldBegin", d.loc)
-        self.shape(d)
 
     def _d_PortalShape(self, d):
         self.shape(d, portal=True)
@@ -1151,29 +980,6 @@ class _Reader:
 
     def _d_MotionInstance(self, d):
         self.warn("unsupported", "MotionInstance is not read", d.loc)
-
-    def _d_ObjectBegin(self, d):
-        if self.group is not None:
-            raise SceneError("ObjectBegin inside another ObjectBegin", d.loc)
-        self.stack.append(("Attribute", self.gs.copy(), d))
-        self.group = S.ObjectGroup(d.args[0])
-
-    def _d_ObjectEnd(self, d):
-        if self.group is None:
-            raise SceneError("ObjectEnd without ObjectBegin", d.loc)
-        if self.group.name in self.scene.groups:
-            self.warn("duplicate", f"object \"{self.group.name}\" redefined", d.loc)
-        self.scene.groups[self.group.name] = self.group
-        self.group = None
-        if not self.stack or self.stack[-1][0] != "Attribute":
-            raise SceneError("ObjectEnd does not close the block its ObjectBegin opened", d.loc)
-        self.gs = self.stack.pop()[1]
-
-    def _d_ObjectInstance(self, d):
-        if d.args[0] not in self.scene.groups:
-            raise SceneError(f"ObjectInstance: object \"{d.args[0]}\" is not defined", d.loc)
-        m0, m1 = self._transforms()
-        self.scene.instances.append(S.Instance(d.args[0], m0, transform_end=m1))
 
 
 def _frame_from(frm, to, d) -> np.ndarray:
@@ -1186,19 +992,6 @@ def _frame_from(frm, to, d) -> np.ndarray:
     return np.linalg.inv(X.look_at(frm, to, up))
 
 
-def _tri_indices(idx, n_points, d):
-    if idx.size % 3:
-        raise SceneError(f"{d.args[0]}: {idx.size} indices is not a multiple of 3", d.loc)
-    if idx.size and (idx.min() < 0 or idx.max() >= n_points):
-        bad = int(idx.max()) if idx.max() >= n_points else int(idx.min())
-        raise SceneError(f"{d.args[0]}: index {bad} out of range for {n_points} points", d.loc)
-    return idx.reshape(-1, 3)
-
-
-def _plain(values):
-    return values.tolist() if isinstance(values, np.ndarray) else list(values)
-
-
 def read(path: str, diagnostics: Diagnostics | None = None) -> Scene:
     """Read a LuxRender v1 `.lxs` file and the files it includes."""
     diags = diagnostics if diagnostics is not None else Diagnostics()
@@ -1206,8 +999,6 @@ def read(path: str, diagnostics: Diagnostics | None = None) -> Scene:
     directives = list(parser.directives())
     scene = _Reader(path, diags).run(directives)
     scene.source_files[:0] = parser.files
-    for p in parser.all_params:
-        if not p.looked_up:
-            diags.add("unused-parameter", f"parameter {p.decl} is not used by LuxRender v1", p.loc, "warning", (FORMAT,))
+    report_unused(parser, diags, FORMAT, "LuxRender v1")
     scene.diagnostics = diags
     return scene

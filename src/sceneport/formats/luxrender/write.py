@@ -27,15 +27,13 @@ from ...scene import shapes as S
 from ...scene import textures as T
 from ...scene.scene import Scene
 from ...scene.spectra import RGB, Blackbody, NamedSpectrum, SampledSpectrum, blackbody_peak_over_luminance
-from ..pbrt.write import INLINE_LIMIT, _material_order, _scalar_eta, fmt, fmt_array, named_to_rgb, primitive_mesh
+from ..asset_copy import copy_asset
+from ..pbrt.write import (INLINE_LIMIT, _material_order, _scalar_eta, fmt, fmt_array, fmt_list, named_to_rgb,
+                          primitive_mesh)
 from .read import FORMAT, METAL_NAMES, linear_tonemap_factor, rgb_luminance
 
 FILTER_NAMES = {"point": "nearest", "bilinear": "bilinear", "trilinear": "mipmap_trilinear", "ewa": "mipmap_ewa"}
 LUX_PROCEDURALS = {"fbm", "wrinkled", "marble", "windy", "dots", "bilerp", "uv", "checkerboard", "brick", "harlequin"}
-
-
-def fmt_list(values) -> str:
-    return " ".join(fmt(float(v)) for v in values)
 
 
 def matrix(m) -> str:
@@ -103,19 +101,7 @@ class _Writer:
         return f'"color {name}" [{fmt_list(self.colour(v, what or name))}]'
 
     def asset(self, filename: str) -> str:
-        if filename in self.assets:
-            return self.assets[filename]
-        src = filename if os.path.isabs(filename) else os.path.join(self.scene.base_dir, filename)
-        rel = os.path.normpath(filename)
-        if os.path.isabs(filename) or rel.startswith(".."):
-            rel = os.path.join("assets", os.path.basename(filename))
-        rel = self.out.unique(rel)
-        if os.path.exists(src):
-            self.out.copy(src, rel)
-        else:
-            self.note("missing-file", f"'{filename}' does not exist; the reference is written but no file copied")
-        self.assets[filename] = rel.replace(os.sep, "/")
-        return self.assets[filename]
+        return copy_asset(self.out, self.scene.base_dir, filename, self.assets, self.note)
 
     # ------------------------------------------------------------- the header
 

@@ -430,8 +430,10 @@ class _Reader(BsdfLowering):
             if e.has("cache"):
                 e.get("cache")
             enc = "srgb" if os.path.splitext(fn)[1].lower() in EIGHT_BIT else "linear"
+            # mitsuba3 src/emitters/envmap.cpp eval_spectrum: row j at theta = pi j/(h-1) (assets/envmap.py);
+            # 0.6's placement is not measured and taken as pbrt's.
             return L.EnvironmentLight(transform=m @ ENV_A.T, filename=full or fn, mapping="equirect", encoding=enc,
-                                      scale=scale)
+                                      scale=scale, rows="centers" if e.v06 else "poles")
         if t in ("sun", "sky", "sunsky"):
             return self.sky(e, m)
         if t == "projector":
@@ -463,7 +465,11 @@ class _Reader(BsdfLowering):
         elif e.v06 and e.type in ("sun", "sky"):
             d = m[:3, :3] @ d
         d = tuple(float(x) for x in d / (np.linalg.norm(d) or 1.0))
-        model = "preetham" if e.v06 else "hosek-wilkie"
+        # 0.6: the sky is Hosek-Wilkie (src/emitters/sky.cpp), the sun Preetham's
+        # (sunmodel.h); its units against Mitsuba 3's sunsky are not measured.
+        # Mitsuba 3: both Hosek-Wilkie (sunsky.cpp).
+        sun_model = "preetham" if e.v06 else "hosek-wilkie"
+        model = "hosek-wilkie"
         turb = e.float("turbidity", 3.0)
         kept = {}  # model options, in Mitsuba's names, for the Mitsuba writers
         for k in ("stretch", "resolution", "sun_radius_scale", "extend", "complex_sun", "sun_aperture"):
@@ -474,12 +480,12 @@ class _Reader(BsdfLowering):
         # albedo: mitsuba3 sunsky.h 0.3, 0.6 sky.cpp 0.2
         albedo = self.value(e, "albedo", 0.3 if not e.v06 else 0.2)
         if e.type == "sun":
-            return [L.SunLight(direction=d, turbidity=turb, model=model, scale=sun_scale, params=kept, up=up)]
+            return [L.SunLight(direction=d, turbidity=turb, model=sun_model, scale=sun_scale, params=kept, up=up)]
         sky = L.SkyLight(direction=d, turbidity=turb, albedo=albedo, up=up, model=model,
                          scale=sky_scale, params=kept)
         if e.type == "sky":
             return [sky]
-        return [L.SunLight(direction=d, turbidity=turb, model=model, scale=sun_scale, params=kept, up=up), sky]
+        return [L.SunLight(direction=d, turbidity=turb, model=sun_model, scale=sun_scale, params=kept, up=up), sky]
 
     # ------------------------------------------------------------------ shapes
 

@@ -761,23 +761,12 @@ class _Writer:
             # Mitsuba has no subdivision surfaces; the writer does not subdivide yet.
             self.note("approximated", f"{what}: a Loop subdivision surface ({s.levels} levels) is written as its "
                       "control mesh, not subdivided")
-        if isinstance(s, S.TriangleMesh) and not s.mesh.source_file and not (s.media and _det3(m) < 0):
-            # Inline meshes only: a file's mesh is not loaded just to look. Not
-            # under a mirror with media: a mirrored Mitsuba rectangle keeps its
-            # emitting side but swaps its interior and exterior (measured).
-            exact, kind = exact_rectangle(s.mesh), S.Rectangle
-            if exact is None:
-                exact, kind = exact_box(s.mesh), S.Cube
-            if exact is not None:
-                local, reverse = exact
-                # Not an approximation (same surface and side, uv where it has
-                # one), but it changes the shape's kind: diagnostics has no closed
-                # code for that yet.
-                self.note("approximated", f"{what}: a {'12-triangle box' if kind is S.Cube else 'two-triangle parallelogram'} "
-                          f"written as Mitsuba's {'cube' if kind is S.Cube else 'rectangle'} (the same surface "
-                          "and side)", "note")
-                s = _as_primitive(s, kind, local, reverse)
-                m = np.asarray(s.transform, dtype=np.float64)
+        # Exact quads and boxes are NOT written as <rectangle>/<cube> yet, though
+        # exact_rectangle/exact_box find them (tested): Mitsuba 3.9 merges the
+        # shapes of equal bsdfs into one mesh and fails when a rectangle (or
+        # cube) meets a PLY mesh with other vertex attributes ("Mesh::merge():
+        # the two meshes are incompatible", measured on bitterli/cornell-box).
+        # Mirrored rectangles also swap their media sides (measured).
         if isinstance(s, (S.TriangleMesh, S.SubdivisionSurface)):
             el = self.plugin("shape", "ply").add(self.prop("string", "filename", self.mesh_file(s.mesh)))
             # pbrt flips a triangle's geometric normal under a handedness-swapping
@@ -913,7 +902,7 @@ class _Writer:
                 self.note("dropped", "an environment illuminance target is not written (Mitsuba has none)")
             if light.portal is not None:
                 self.note("dropped", "Mitsuba has no light portals")
-            if not light.filename:
+            if not light.filename and light.image is None:
                 if scale != 1.0:
                     self.note("approximated", f"light scale {fmt(scale)} folded into its radiance", "note")
                 return self.plugin("emitter", "constant").add(
@@ -958,10 +947,19 @@ class _Writer:
         return None
 
     def envmap(self, light: L.EnvironmentLight) -> str:
-        if light.mapping == "equirect" and not self.v3:
-            return self.asset(light.filename)
         from ...assets import envmap as EM
         from ...assets.images import read_image, write_image
+        if light.filename is None and light.image is not None:  # a baked sky (passes/sky.py), canonical equirect
+            conv = np.asarray(light.image, dtype=np.float32)
+            if light.mapping != "equirect":
+                conv = EM.equal_area_to_equirect(conv)
+            if self.v3:
+                conv = EM.equirect_to_mitsuba3(conv)
+            rel = self.out.unique("textures/sky.exr")
+            write_image(self.out.path(rel), conv)
+            return rel
+        if light.mapping == "equirect" and light.rows == ("poles" if self.v3 else "centers"):
+            return self.asset(light.filename)
         from ...passes.textures import EIGHT_BIT_EXTS, decode
         src = light.filename if os.path.isabs(light.filename) else os.path.join(self.scene.base_dir, light.filename)
         if not os.path.exists(src):
@@ -972,6 +970,8 @@ class _Writer:
             conv = decode(conv, light.encoding).astype(np.float32)
         if light.mapping != "equirect":
             conv = EM.equal_area_to_equirect(conv)
+        elif light.rows == "poles":
+            conv = EM.mitsuba3_to_equirect(conv)
         if self.v3:  # Mitsuba 3 reads row j at theta = pi j/(h-1), pbrt at pi (j+0.5)/h (assets/envmap.py)
             conv = EM.equirect_to_mitsuba3(conv)
         stem = os.path.splitext(os.path.basename(light.filename))[0]
@@ -998,6 +998,8 @@ class _Writer:
             self.note("approximated", f"{what}: the measured preset '{m.preset}' is not written; its coefficients are")
         if not _is_zero(m.emission):
             self.note("dropped", f"{what}: emissive media are not written")
+        if getattr(m, "single_scattering", False):  # LuxCore's multiscattering 0; Mitsuba's media scatter multiply
+            self.note("approximated", f"{what}: single scattering written as Mitsuba's multiple scattering")
         el = self.plugin("medium", "homogeneous", self.uid("medium", name))
         sa, ss = _rgb_of(self.resolve(m.sigma_a)), _rgb_of(self.resolve(m.sigma_s))
         if sa is None or ss is None:
@@ -1309,7 +1311,9 @@ def exact_box(mesh: S.MeshData, tol: float = 1e-6):
     p = np.asarray(p, dtype=np.float64)
     idx = np.asarray(idx)
     size = float(np.abs(p).max()) or 1.0
-    corners = np.unique(np.round(p[np.unique(idx)] / (tol * size)), axis=0) * (tol * size)
+    used = p[np.unique(idx)]
+    _, first = np.unique(np.round(used / (tol * size)), axis=0, return_index=True)
+    corners = used[np.sort(first)]  # distinct positions, as stored
     if len(corners) != 8:
         return None
     o = corners[0]
@@ -1442,6 +1446,12 @@ def _named_rgb(name: str) -> RGB | None:
 
 def write(scene: Scene, out: Output, version: str, diagnostics: Diagnostics, main_name: str = "scene.xml") -> str:
     """Write `scene` as `main_name` into `out`; returns the main file's name."""
+    if version == "mitsuba-3" and any(isinstance(x, (L.SunLight, L.SkyLight)) and x.model == "preetham"
+                                      for x in scene.lights):
+        # Mitsuba 3's sunsky is Hosek-Wilkie: a Preetham sun and sky are baked
+        # (an envmap and a directional light; passes/sky.py), Hosek-Wilkie stays sunsky.
+        from ...passes.sky import bake_sky_lights
+        scene = bake_sky_lights(scene, diagnostics, target=version, models=("preetham",))
     w = _Writer(scene, out, version, diagnostics, main_name)
     text = w.run()
     out.write_text(main_name, text)

@@ -175,8 +175,10 @@ class Directive:
 
 
 # Positional arguments of each directive: a string of kinds, 's' a string, 'n'
-# a number, 'N' a bracketed-or-bare list of 16 numbers, 'w' a bare word, '*'
-# then a parameter list.
+# a number, 'N' a bracketed-or-bare list of 16 numbers, 'A' a bracketed list of
+# any count of numbers, 'w' a bare word, '?' after a kind: optional, '*' then a
+# parameter list. Another syntax of the same tokens (LuxRender's .lxs) gives
+# `Parser` its own table.
 DIRECTIVES = {
     "AttributeBegin": "", "AttributeEnd": "", "TransformBegin": "", "TransformEnd": "",
     "WorldBegin": "", "WorldEnd": "", "Identity": "", "ReverseOrientation": "", "ObjectEnd": "",
@@ -284,12 +286,18 @@ def _parse_numbers(segment: str, dtype) -> np.ndarray | None:
 
 
 class Parser:
-    """Parses a pbrt file and the files it includes into `Directive`s."""
+    """Parses a pbrt file and the files it includes into `Directive`s.
 
-    def __init__(self, path: str, *, read_text=None):
+    `directives` (name -> spec, as `DIRECTIVES`) is the directive set of the
+    syntax; `includes` names the directives whose file is parsed in place."""
+
+    def __init__(self, path: str, *, read_text=None, directives: dict[str, str] | None = None,
+                 includes: tuple[str, ...] = ("Include", "Import")):
         self.top = os.path.abspath(path)
         self.base_dir = os.path.dirname(self.top)
         self.read_text = read_text or _read_text
+        self.directive_specs = DIRECTIVES if directives is None else directives
+        self.includes = includes
         self.files: list[str] = []
         self.all_params: list[Param] = []
 
@@ -311,11 +319,11 @@ class Parser:
                 return
             if kind != "word":
                 raise tok.error(f"expected a directive, found {_describe(kind, value)}", off)
-            spec = DIRECTIVES.get(value)
+            spec = self.directive_specs.get(value)
             if spec is None:
                 raise tok.error(f"unknown directive '{value}'", off)
             d = self._directive(tok, value, spec, off)
-            if value in ("Include", "Import"):
+            if value in self.includes:
                 target = d.args[0]
                 full = target if os.path.isabs(target) else os.path.join(self.base_dir, target)
                 full = os.path.abspath(full)
@@ -369,6 +377,15 @@ class Parser:
                 if len(vals) != 16:
                     raise tok.error(f"{name}: expected 16 numbers, got {len(vals)}", off)
                 args.append(vals)
+                arg_offsets.append(off)
+            elif kind == "A":
+                k, v, off = tok.next()
+                if k != "[":
+                    raise tok.error(f"{name}: expected '[' and a list of numbers, found {_describe(k, v)}", off)
+                vals, offs = tok.read_array(off, np.float64)
+                if offs is not None:
+                    vals = [_number(tok, kk, vv, oo, name) for (kk, vv), oo in zip(vals, offs)]
+                args.append([float(x) for x in vals])
                 arg_offsets.append(off)
             i += 2 if optional else 1
         params = self._params(tok, name) if spec.endswith("*") else ParamSet()

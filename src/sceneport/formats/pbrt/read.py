@@ -15,7 +15,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from ...diagnostics import Diagnostics, SceneError, SourceLoc
+from ...diagnostics import Diagnostics, SceneError
 from ...scene import camera as cam
 from ...scene import lights as L
 from ...scene import materials as M
@@ -27,6 +27,7 @@ from ...scene.spectra import (RGB, Blackbody, NamedSpectrum, SampledSpectrum, bl
                                sampled_luminance)
 from . import transforms as X
 from .parser import V3_ONLY_TYPES, V4_ONLY_DIRECTIVES, V4_ONLY_TYPES, Directive, Param, ParamSet, Parser
+from .scene_api import DirectiveReader, keep_rest, plain, quadric, report_unused, tri_indices, window
 from .spectra_data import NAMED_SPECTRA
 
 V4_MATERIALS = {"diffuse", "coateddiffuse", "coatedconductor", "conductor", "dielectric",
@@ -118,21 +119,15 @@ class _GState:
         return replace(self, ctm=[m.copy() for m in self.ctm], attributes=dict(self.attributes))
 
 
-class _Reader:
+class _Reader(DirectiveReader):
     def __init__(self, path: str, version: str, diags: Diagnostics):
-        self.path = path
+        super().__init__(path, diags)
         self.v4 = version == "pbrt-v4"
         self.version = version
-        self.diags = diags
+        self.format_name = version
         self.scene = Scene(base_dir=os.path.dirname(os.path.abspath(path)), source_format=version)
         self._version_defaults()
         self.gs = _GState(ctm=[np.eye(4), np.eye(4)])
-        self.stack: list[tuple[str, _GState, Directive]] = []
-        self.named_cs: dict[str, list] = {}
-        self.tex_keys: dict[tuple[str, str], str] = {}
-        self.anon_materials = 0
-        self.current_group: S.ObjectGroup | None = None
-        self.in_world = False
         self.spd_cache: dict[str, SampledSpectrum] = {}
 
     def _version_defaults(self):
@@ -153,9 +148,6 @@ class _Reader:
 
     # ----------------------------------------------------------------- helpers
 
-    def warn(self, code: str, message: str, loc: SourceLoc | None, severity: str = "warning"):
-        self.diags.add(code, message, loc, severity, (self.version,))
-
     def _apply(self, m: np.ndarray):
         for i in (0, 1):
             if self.gs.active[i]:
@@ -165,13 +157,6 @@ class _Reader:
         for i in (0, 1):
             if self.gs.active[i]:
                 self.gs.ctm[i] = m.copy()
-
-    def _transforms(self):
-        m0, m1 = self.gs.ctm
-        return m0.copy(), (None if np.array_equal(m0, m1) else m1.copy())
-
-    def _resolve(self, filename: str) -> str:
-        return filename if os.path.isabs(filename) else os.path.join(self.scene.base_dir, filename)
 
     # --------------------------------------------------------------- spectra
 
@@ -254,21 +239,9 @@ class _Reader:
             raise SceneError(f"undefined {kind} texture '{name}'", loc)
         return key
 
-    def value(self, ps: ParamSet, name: str, default, kind: str = "spectrum"):
-        """A material/texture parameter: a value, or a TextureRef."""
-        types = ("float", "texture") if kind == "float" else \
-            ("rgb", "color", "spectrum", "blackbody", "xyz", "texture", "float")
-        p = ps.find(name, types)
-        if p is None:
-            return default
-        if p.type == "texture":
-            if len(p.values) != 1:
-                raise SceneError(f"parameter {p.decl}: expected one texture name", p.loc)
-            return T.TextureRef(self.tex_key(p.values[0], kind, p))
-        if kind == "float":
-            if len(p.values) != 1:
-                raise SceneError(f"parameter {p.decl}: expected one value, got {len(p.values)}", p.loc)
-            return float(p.values[0])
+    colour_types = ("rgb", "color", "spectrum", "blackbody", "xyz", "texture", "float")
+
+    def _colour_value(self, p: Param):
         v, s = self.spectrum(p)
         if s != 1.0:
             v = v.scaled(s) if isinstance(v, RGB) else v
@@ -438,7 +411,7 @@ class _Reader:
             p.looked_up = True
             if p.name == "type" and p.type == "string":
                 continue  # MakeNamedMaterial's type, not a parameter of the material
-            params[f"{p.type} {p.name}"] = _plain(p.values)
+            params[f"{p.type} {p.name}"] = plain(p.values)
         return M.Unknown(**base, type=mtype, source_format=self.version, params=params)
 
     # --------------------------------------------------------------- textures
@@ -492,12 +465,7 @@ class _Reader:
         elif cls == "constant":
             tex = T.ConstantTexture(key, kind, value=v("value", 1.0))
         else:
-            params = {}
-            for p in ps:
-                if p.looked_up:
-                    continue
-                p.looked_up = True
-                params[f"{p.type} {p.name}"] = _plain(p.values)
+            params = keep_rest(ps)
             tex = T.ProceduralTexture(key, kind, type=cls, source_format=self.version, params=params, mapping=mapping)
         self.tex_keys[(kind, name)] = key
         self.scene.textures[key] = tex
@@ -582,7 +550,7 @@ class _Reader:
             params = {}
             for p in ps:
                 p.looked_up = True
-                params[f"{p.type} {p.name}"] = _plain(p.values)
+                params[f"{p.type} {p.name}"] = plain(p.values)
             self.warn("unknown-type", f"light '{ltype}' is unknown; kept as unknown", d.loc)
             light = L.UnknownLight(transform=m, type=ltype, source_format=self.version, params=params, **common)
         if not self.v4:
@@ -672,40 +640,26 @@ class _Reader:
             common["alpha"] = alpha
         if not self.v4:
             self.value(ps, "shadowalpha", None, "float")
-        if stype == "trianglemesh":
+        if stype in ("sphere", "disk", "cylinder"):
+            shape = quadric(stype, ps, common)
+        elif stype == "trianglemesh":
             shape = S.TriangleMesh(**common, mesh=self._inline_mesh(ps, d))
         elif stype == "plymesh":
             fn = ps.string("filename")
             if fn is None:
                 raise SceneError("plymesh: needs \"string filename\"", d.loc)
-            full = self._resolve(fn)
-            if not os.path.exists(full):
-                raise SceneError(f"plymesh: mesh file not found: '{fn}'", d.loc)
-            self.scene.source_files.append(full)
-            from ...assets.ply import read_ply
-            shape = S.TriangleMesh(**common, mesh=S.MeshData(loader=lambda f=full: read_ply(f),
-                                                             source_file=fn, source_format="ply"))
+            shape = S.TriangleMesh(**common, mesh=self._ply_mesh(fn, d.loc))
             if self.v4:
                 disp = self.value(ps, "displacement", None, "float")
                 if disp is not None:
                     self.warn("dropped", "plymesh displacement is not kept by the model", d.loc)
                     ps.float("edgelength")
-        elif stype == "sphere":
-            r = ps.float("radius", 1.0)
-            shape = S.Sphere(**common, radius=r, z_min=ps.float("zmin"), z_max=ps.float("zmax"),
-                             phi_max=ps.float("phimax", 360.0))
-        elif stype == "disk":
-            shape = S.Disk(**common, radius=ps.float("radius", 1.0), inner_radius=ps.float("innerradius", 0.0),
-                           height=ps.float("height", 0.0), phi_max=ps.float("phimax", 360.0))
-        elif stype == "cylinder":
-            shape = S.Cylinder(**common, radius=ps.float("radius", 1.0), z_min=ps.float("zmin", -1.0),
-                               z_max=ps.float("zmax", 1.0), phi_max=ps.float("phimax", 360.0))
         elif stype == "loopsubdiv":
             idx = ps.ints("indices")
             pts = ps.vectors("P", ("point3", "point"), 3)
             if idx is None or pts is None:
                 raise SceneError("loopsubdiv: needs \"integer indices\" and \"point P\"", d.loc)
-            shape = S.SubdivisionSurface(**common, mesh=S.MeshData(pts, _tri_indices(idx, len(pts), d)),
+            shape = S.SubdivisionSurface(**common, mesh=S.MeshData(pts, tri_indices(idx, len(pts), d)),
                                          levels=_first(ps.int("levels"), None if self.v4 else ps.int("nlevels"), 3))
         elif stype == "curve":
             pts = ps.vectors("P", ("point3", "point"), 3)
@@ -715,11 +669,7 @@ class _Reader:
                              width1=ps.float("width1", w), normals=ps.vectors("N", ("normal3", "normal"), 3),
                              split_depth=ps.int("splitdepth", 3))
         else:
-            params = {}
-            for p in ps:
-                if not p.looked_up:
-                    p.looked_up = True
-                    params[f"{p.type} {p.name}"] = _plain(p.values)
+            params = keep_rest(ps)
             self.warn("unknown-type", f"shape '{stype}' has no canonical type; kept as unknown", d.loc)
             shape = S.UnknownShape(**common, type=stype, source_format=self.version, params=params)
         if self.current_group is not None:
@@ -736,18 +686,17 @@ class _Reader:
             if len(pts) != 3:
                 raise SceneError("trianglemesh: \"integer indices\" is required unless P has exactly 3 points", d.loc)
             idx = np.arange(3)
-        indices = _tri_indices(idx, len(pts), d)
+        indices = tri_indices(idx, len(pts), d)
         normals = ps.vectors("N", ("normal3", "normal"), 3)
         uv = None
-        if True:
-            for name in ("uv", "st"):
-                p = ps.find(name, ("float", "point2"))
-                if p is not None:
-                    a = np.asarray(p.values, dtype=np.float64)
-                    if a.size % 2:
-                        raise SceneError(f"parameter {p.decl}: odd number of values", p.loc)
-                    uv = a.reshape(-1, 2)
-                    break
+        for name in ("uv", "st"):
+            p = ps.find(name, ("float", "point2"))
+            if p is not None:
+                a = np.asarray(p.values, dtype=np.float64)
+                if a.size % 2:
+                    raise SceneError(f"parameter {p.decl}: odd number of values", p.loc)
+                uv = a.reshape(-1, 2)
+                break
         tangents = ps.vectors("S", ("vector3", "vector"), 3)
         face_ids = ps.ints("faceIndices")
         for arr, what in ((normals, "N"), (uv, "uv"), (tangents, "S")):
@@ -760,6 +709,9 @@ class _Reader:
     def _with_attributes(self, ps: ParamSet, target: str) -> ParamSet:
         extra = self.gs.attributes.get(target)
         return ps.extend_defaults(extra) if extra else ps
+
+    def _params(self, d: Directive, target: str) -> ParamSet:
+        return self._with_attributes(d.params, target)
 
     # ------------------------------------------------------------ render opts
 
@@ -778,11 +730,9 @@ class _Reader:
         c = cam.Camera(transform=cam_to_world, transform_end=end, medium=self.gs.outside)
         c.shutter_open = ps.float("shutteropen", 0.0)
         c.shutter_close = ps.float("shutterclose", 1.0)
-        sw = ps.floats("screenwindow")
+        sw = window(ps, "screenwindow", "Camera", d.loc)
         if sw is not None:
-            if len(sw) != 4:
-                raise SceneError("Camera: \"float screenwindow\" needs 4 values", d.loc)
-            c.screen_window = tuple(float(x) for x in sw)
+            c.screen_window = sw
         c.frame_aspect_ratio = ps.float("frameaspectratio")
         if ctype in ("perspective", "orthographic", "realistic"):
             c.projection = ctype
@@ -795,10 +745,7 @@ class _Reader:
                     fov = 2 * half
                 c.fov, c.fov_axis = fov, "smaller"
             elif ctype == "realistic":
-                for p in ps:
-                    if not p.looked_up:
-                        p.looked_up = True
-                        c.params[f"pbrt:{p.type} {p.name}"] = _plain(p.values)
+                c.params.update(keep_rest(ps, "pbrt:"))
         elif ctype in ("environment", "spherical"):
             c.projection = "spherical"
             mapping = ps.string("mapping", "equalarea") if self.v4 else "equirectangular"
@@ -815,11 +762,9 @@ class _Reader:
             raise SceneError(f"Film: unknown type \"{ftype}\"", d.loc)
         f.width = ps.int("xresolution", 1280 if self.v4 else 640)
         f.height = ps.int("yresolution", 720 if self.v4 else 480)
-        cw = ps.floats("cropwindow")
+        cw = window(ps, "cropwindow", "Film", d.loc)
         if cw is not None:
-            if len(cw) != 4:
-                raise SceneError("Film: \"float cropwindow\" needs 4 values", d.loc)
-            f.crop = tuple(float(x) for x in cw)
+            f.crop = cw
         f.filename = ps.string("filename")
         f.diagonal_mm = ps.float("diagonal", 35.0)
         if self.v4:
@@ -838,7 +783,7 @@ class _Reader:
                 for n in ("nbuckets", "lambdamin", "lambdamax"):
                     p = ps.find(n)
                     if p is not None:
-                        f.params[f"pbrt-v4:{p.type} {n}"] = _plain(p.values)
+                        f.params[f"pbrt-v4:{p.type} {n}"] = plain(p.values)
             if ftype == "gbuffer":
                 cs = ps.string("coordinatesystem")
                 if cs:
@@ -910,17 +855,14 @@ class _Reader:
             strat = ps.string("strategy")
             if strat:
                 i.params["pbrt-v3:strategy"] = strat
-        for p in ps:
-            if not p.looked_up:
-                p.looked_up = True
-                i.params[f"pbrt:{p.type} {p.name}"] = _plain(p.values)
+        i.params.update(keep_rest(ps, "pbrt:"))
         self.scene.options.integrator = i
 
     def accelerator(self, d: Directive):
         params = {}
         for p in d.params:
             p.looked_up = True
-            params[f"{p.type} {p.name}"] = _plain(p.values)
+            params[f"{p.type} {p.name}"] = plain(p.values)
         self.scene.options.params["pbrt:accelerator"] = (d.args[0], params)
 
     def medium(self, d: Directive):
@@ -953,30 +895,12 @@ class _Reader:
             med = MD.GridMedium(**common, density=dens.reshape(nz, ny, nx),
                                 p0=tuple(ps.point3("p0", np.zeros(3))), p1=tuple(ps.point3("p1", np.ones(3))))
         else:
-            params = {}
-            for p in ps:
-                if not p.looked_up:
-                    p.looked_up = True
-                    params[f"{p.type} {p.name}"] = _plain(p.values)
+            params = keep_rest(ps)
             self.warn("unknown-type", f"medium type '{mtype}' is kept as unknown", d.loc)
             med = MD.UnknownMedium(**common, type=mtype, source_format=self.version, params=params)
         self.scene.media[name] = med
 
     # ----------------------------------------------------------- the driver
-
-    def run(self, directives: list[Directive]) -> Scene:
-        for d in directives:
-            handler = getattr(self, "_d_" + d.name, None)
-            handler(d)
-        if self.stack:
-            kind, _, d = self.stack[-1]
-            raise SceneError(f"{kind}Begin without a matching {kind}End", d.loc)
-        if self.current_group is not None:
-            raise SceneError("ObjectBegin without ObjectEnd", None)
-        if not self.in_world:
-            raise SceneError("no WorldBegin: the file has no scene description", SourceLoc(self.path))
-        self._finish()
-        return self.scene
 
     def _finish(self):
         opts = self.scene.options
@@ -984,68 +908,23 @@ class _Reader:
             c = opts.camera
             opts.film.exposure *= (c.shutter_close - c.shutter_open)
 
-    def _d_Include(self, d):
-        pass
-
     def _d_Import(self, d):
         pass
-
-    def _d_WorldBegin(self, d):
-        if self.in_world:
-            raise SceneError("WorldBegin inside the world block", d.loc)
-        self.in_world = True
-        self.named_cs["world"] = [np.eye(4), np.eye(4)]
-        self.gs.ctm = [np.eye(4), np.eye(4)]
 
     def _d_WorldEnd(self, d):
         if self.v4:
             self.warn("deprecated", "WorldEnd is not part of pbrt-v4", d.loc, "note")
 
-    def _d_AttributeBegin(self, d):
-        self.stack.append(("Attribute", self.gs.copy(), d))
-
-    def _d_AttributeEnd(self, d):
-        if not self.stack or self.stack[-1][0] != "Attribute":
-            raise SceneError("AttributeEnd without a matching AttributeBegin", d.loc)
-        self.gs = self.stack.pop()[1]
-
     def _d_TransformBegin(self, d):
         if self.v4:
             self.warn("deprecated", "TransformBegin is deprecated in pbrt-v4; read as in pbrt-v3", d.loc, "note")
-        self.stack.append(("Transform", self.gs.copy(), d))
-
-    def _d_TransformEnd(self, d):
-        if not self.stack or self.stack[-1][0] != "Transform":
-            raise SceneError("TransformEnd without a matching TransformBegin", d.loc)
-        saved = self.stack.pop()[1]
-        self.gs.ctm = saved.ctm
+        super()._d_TransformBegin(d)
 
     def _d_Identity(self, d):
         self._set(np.eye(4))
 
-    def _d_Translate(self, d):
-        self._apply(X.translate(*d.args))
-
-    def _d_Scale(self, d):
-        self._apply(X.scale(*d.args))
-
-    def _d_Rotate(self, d):
-        self._apply(X.rotate(*d.args))
-
-    def _d_LookAt(self, d):
-        try:
-            self._apply(X.look_at(d.args[0:3], d.args[3:6], d.args[6:9]))
-        except ValueError as e:
-            raise SceneError(str(e), d.loc) from None
-
     def _d_Transform(self, d):
         self._set(X.from_pbrt_matrix(d.args[0]))
-
-    def _d_ConcatTransform(self, d):
-        self._apply(X.from_pbrt_matrix(d.args[0]))
-
-    def _d_CoordinateSystem(self, d):
-        self.named_cs[d.args[0]] = [m.copy() for m in self.gs.ctm]
 
     def _d_CoordSysTransform(self, d):
         cs = self.named_cs.get(d.args[0])
@@ -1066,9 +945,6 @@ class _Reader:
     def _d_TransformTimes(self, d):
         self.scene.options.transform_times = (float(d.args[0]), float(d.args[1]))
 
-    def _d_ReverseOrientation(self, d):
-        self.gs.reverse = not self.gs.reverse
-
     def _d_ColorSpace(self, d):
         self.gs.color_space = d.args[0]
         if d.args[0].lower() != "srgb":
@@ -1078,7 +954,7 @@ class _Reader:
     def _d_Option(self, d):
         for p in d.params:
             p.looked_up = True
-            self.scene.options.params[f"pbrt-v4:option:{p.type} {p.name}"] = _plain(p.values)
+            self.scene.options.params[f"pbrt-v4:option:{p.type} {p.name}"] = plain(p.values)
 
     def _d_Attribute(self, d):
         target = d.args[0]
@@ -1086,26 +962,6 @@ class _Reader:
             raise SceneError(f"Attribute: unknown target \"{target}\"", d.loc)
         prev = self.gs.attributes.get(target)
         self.gs.attributes[target] = ParamSet(list(d.params.params) + (prev.params if prev else []))
-
-    def _d_Camera(self, d):
-        self._render_option(d)
-        self.camera(d)
-
-    def _render_option(self, d):
-        if self.in_world:
-            raise SceneError(f"{d.name} is not allowed inside the world block", d.loc)
-
-    def _d_Film(self, d):
-        self._render_option(d)
-        self.film(d)
-
-    def _d_PixelFilter(self, d):
-        self._render_option(d)
-        self.pixel_filter(d)
-
-    def _d_Sampler(self, d):
-        self._render_option(d)
-        self.sampler(d)
 
     def _d_Integrator(self, d):
         self._render_option(d)
@@ -1127,89 +983,12 @@ class _Reader:
         self.gs.inside = inside or None
         self.gs.outside = outside or None
 
-    def _d_Texture(self, d):
-        self.texture(d)
-
-    def _d_Material(self, d):
-        ps = self._with_attributes(d.params, "material")
-        self.anon_materials += 1
-        name = f"material-{self.anon_materials}"
-        self.scene.materials[name] = self.material(d.args[0], ps, name, d)
-        self.gs.material = name
-
-    def _d_MakeNamedMaterial(self, d):
-        name = d.args[0]
-        ps = self._with_attributes(d.params, "material")
-        mtype = ps.string("type")
-        if mtype is None:
-            raise SceneError(f"MakeNamedMaterial \"{name}\": needs \"string type\"", d.loc)
-        if name in self.scene.materials:
-            self.warn("duplicate", f"material \"{name}\" redefined; the later definition is used", d.loc)
-        self.scene.materials[name] = self.material(mtype, ps, name, d)
-
-    def _d_NamedMaterial(self, d):
-        name = d.args[0]
-        if name not in self.scene.materials:
-            raise SceneError(f"NamedMaterial: material \"{name}\" is not defined", d.loc)
-        self.gs.material = name
-
-    def _d_LightSource(self, d):
-        self.light(d)
-
     def _d_AreaLightSource(self, d):
-        self.gs.area_light = (d.args[0], self._with_attributes(d.params, "light"), d)
-
-    def _d_Shape(self, d):
-        if not self.in_world:
-            raise SceneError("Shape before WorldBegin", d.loc)
-        self.shape(d)
-
-    def _d_ObjectBegin(self, d):
-        name = d.args[0]
-        if self.current_group is not None:
-            raise SceneError("ObjectBegin inside another ObjectBegin", d.loc)
-        self.stack.append(("Attribute", self.gs.copy(), d))
-        # pbrt applies the instance's CTM on top of each shape's own CTM, so
-        # the shape CTMs are already the canonical group-relative transforms.
-        self.current_group = S.ObjectGroup(name)
-
-    def _d_ObjectEnd(self, d):
-        if self.current_group is None:
-            raise SceneError("ObjectEnd without ObjectBegin", d.loc)
-        g = self.current_group
-        if g.name in self.scene.groups:
-            self.warn("duplicate", f"object \"{g.name}\" redefined", d.loc)
-        self.scene.groups[g.name] = g
-        self.current_group = None
-        if not self.stack or self.stack[-1][0] != "Attribute":
-            raise SceneError("ObjectEnd does not close the block its ObjectBegin opened", d.loc)
-        self.gs = self.stack.pop()[1]
-
-    def _d_ObjectInstance(self, d):
-        name = d.args[0]
-        if name not in self.scene.groups:
-            raise SceneError(f"ObjectInstance: object \"{name}\" is not defined", d.loc)
-        m0, m1 = self._transforms()
-        self.scene.instances.append(S.Instance(name, m0, transform_end=m1))
-
-
-def _tri_indices(idx: np.ndarray, n_points: int, d: Directive) -> np.ndarray:
-    if idx.size % 3:
-        raise SceneError(f"{d.args[0]}: {idx.size} indices is not a multiple of 3", d.loc)
-    if idx.size and (idx.min() < 0 or idx.max() >= n_points):
-        raise SceneError(f"{d.args[0]}: index {int(idx.max()) if idx.max() >= n_points else int(idx.min())} "
-                         f"out of range for {n_points} points", d.loc)
-    return idx.reshape(-1, 3)
+        self.gs.area_light = (d.args[0], self._params(d, "light"), d)
 
 
 def _first(*values):
     return next(v for v in values if v is not None)
-
-
-def _plain(values):
-    if isinstance(values, np.ndarray):
-        return values.tolist()
-    return list(values)
 
 
 def _mul(a, b):
@@ -1249,9 +1028,6 @@ def read(path: str, version: str | None = None, diagnostics: Diagnostics | None 
     reader = _Reader(path, version, diags)
     scene = reader.run(directives)
     scene.source_files[:0] = parser.files
-    for p in parser.all_params:
-        if not p.looked_up:
-            diags.add("unused-parameter", f"parameter {p.decl} is not used by {version}", p.loc,
-                      "warning", (version,))
+    report_unused(parser, diags, version, version)
     scene.diagnostics = diags
     return scene

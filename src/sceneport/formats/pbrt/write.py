@@ -26,6 +26,7 @@ from ...scene.camera import convert_fov
 from ...scene.scene import Scene
 from ...scene.spectra import (RGB, Blackbody, NamedSpectrum, SampledSpectrum, blackbody_peak_over_luminance,
                                sampled_luminance)
+from ..asset_copy import copy_asset
 from .spectra_data import GLASS_ETA, METAL_RGB
 from .transforms import is_identity, to_pbrt_matrix
 
@@ -474,19 +475,7 @@ class _Writer:
     def asset(self, filename: str) -> str:
         """Copy a file the scene refers to into the output folder; returns the
         name to write. Relative names inside the scene folder keep their path."""
-        if filename in self.asset_files:
-            return self.asset_files[filename]
-        src = filename if os.path.isabs(filename) else os.path.join(self.scene.base_dir, filename)
-        rel = os.path.normpath(filename)
-        if os.path.isabs(filename) or rel.startswith(".."):
-            rel = os.path.join("assets", os.path.basename(filename))
-        rel = self.out.unique(rel)
-        if os.path.exists(src):
-            self.out.copy(src, rel)
-        else:
-            self.note("missing-file", f"'{filename}' does not exist; the reference is written but no file copied")
-        self.asset_files[filename] = rel.replace(os.sep, "/")
-        return self.asset_files[filename]
+        return copy_asset(self.out, self.scene.base_dir, filename, self.asset_files, self.note)
 
     def mesh_params(self, mesh: S.MeshData) -> list[str]:
         key = id(mesh)
@@ -746,7 +735,8 @@ class _Writer:
     def envmap(self, light: L.EnvironmentLight) -> str:
         if light.image is not None:  # a baked sky (passes/sky.py): saved as this target reads it
             from ...passes.textures import env_map_for_target
-            return env_map_for_target(light.image, light.mapping, self.image_target, self.out, "sky")
+            return env_map_for_target(light.image, light.mapping, self.image_target, self.out,
+                                      light.image_name or "sky")
         want = "equal-area" if self.v4 else "equirect"
         if light.mapping == want:
             if not self.v4:  # a type pbrt-v3 (or rs_pbrt: only .hdr, FORMAT-FACTS) cannot read is re-encoded
@@ -1014,6 +1004,8 @@ class _Writer:
             ps.append(f'"string preset" "{m.preset}"')
         else:
             ps += [self.spectrum("sigma_a", m.sigma_a)[0], self.spectrum("sigma_s", m.sigma_s)[0]]
+        if getattr(m, "single_scattering", False):  # LuxCore's multiscattering 0; pbrt's media always scatter multiply
+            self.note("approximated", f"medium '{name}': single scattering written as pbrt's multiple scattering")
         if m.scale != 1.0:
             ps.append(f'"float scale" [ {fmt(m.scale)} ]')
         if m.g:
@@ -1377,6 +1369,8 @@ def write(scene: Scene, out: Output, version: str, diagnostics: Diagnostics, mai
         # tables) is imported only when a scene needs it: start-up time.
         from ...passes.sky import bake_sky_lights
         scene = bake_sky_lights(scene, diagnostics, target=version)
+    from ...passes.envmap import center_rows
+    scene = center_rows(scene, diagnostics, target=version)
     w = _Writer(scene, out, version, diagnostics, main_name)
     text = w.run()
     out.write_text(main_name, text)
