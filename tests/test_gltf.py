@@ -198,6 +198,69 @@ def test_extensions_lights_and_emission(tmp_path):
     assert not any("no light" in d.message for d in scene.diagnostics)
 
 
+def _append(blob: bytes, doc: dict, arr: np.ndarray) -> tuple[bytes, int]:
+    """`arr` appended to the buffer as a new buffer view; (blob, view index)."""
+    pad = b"\0" * (-len(blob) % 4)
+    doc["bufferViews"].append({"buffer": 0, "byteOffset": len(blob) + len(pad), "byteLength": arr.nbytes})
+    blob = blob + pad + arr.tobytes()
+    doc["buffers"][0]["byteLength"] = len(blob)
+    return blob, len(doc["bufferViews"]) - 1
+
+
+def test_sparse_accessors_replace_their_elements(tmp_path):
+    doc, blob = sample_gltf()
+    # the red quad's corner 2 moves to (-0.5, 0.75, 0.25) through a sparse
+    # substitution on its POSITION accessor (spec 3.6.2.3)
+    blob, iview = _append(blob, doc, np.array([2], np.uint16))
+    blob, vview = _append(blob, doc, np.array([[-0.5, 0.75, 0.25]], np.float32))
+    position = doc["meshes"][0]["primitives"][0]["attributes"]["POSITION"]
+    doc["accessors"][position]["sparse"] = {"count": 1, "indices": {"bufferView": iview, "componentType": 5123},
+                                            "values": {"bufferView": vview}}
+    # and a sparse accessor without a bufferView (zeros elsewhere) as the green quad's normals
+    blob, nview = _append(blob, doc, np.array([[0, 0, 1]] * 4, np.float32))
+    blob, niview = _append(blob, doc, np.array([0, 1, 2, 3], np.uint8))
+    doc["accessors"].append({"componentType": 5126, "count": 4, "type": "VEC3",
+                             "sparse": {"count": 4, "indices": {"bufferView": niview, "componentType": 5121},
+                                        "values": {"bufferView": nview}}})
+    doc["meshes"][0]["primitives"][1]["attributes"]["NORMAL"] = len(doc["accessors"]) - 1
+    scene = api.read(write_gltf(tmp_path, doc, blob))
+    red, green = scene.shapes[0].mesh, scene.shapes[1].mesh
+    x0, x1, y0, y1 = QUADS[0]
+    assert np.allclose(red.positions, [[x0, y0, 0], [x1, y0, 0], [-0.5, 0.75, 0.25], [x0, y1, 0]])
+    assert np.allclose(green.normals, [[0, 0, 1]] * 4)
+    assert not [d for d in scene.diagnostics if "sparse" in d.message]
+
+
+def test_sparse_index_out_of_range_is_located(tmp_path):
+    doc, blob = sample_gltf()
+    blob, iview = _append(blob, doc, np.array([9], np.uint16))
+    blob, vview = _append(blob, doc, np.array([[0, 0, 0]], np.float32))
+    doc["accessors"][0]["sparse"] = {"count": 1, "indices": {"bufferView": iview, "componentType": 5123},
+                                     "values": {"bufferView": vview}}
+    path = write_gltf(tmp_path, doc, blob)
+    with pytest.raises(SceneError, match=r"accessors\[0\]\.sparse: index 9 out of range for 4 elements") as e:
+        api.read(path)
+    line = next(n for n, t in enumerate(path.read_text().splitlines(), 1) if '"indices": {' in t)
+    assert e.value.loc.line == line
+
+
+def test_skins_morph_targets_and_animations_are_reported_dropped(tmp_path):
+    doc, blob = sample_gltf()
+    doc["nodes"][1]["skin"] = 0
+    doc["nodes"][1]["weights"] = [0.5]
+    doc["skins"] = [{"joints": [0]}]
+    doc["animations"] = [{"channels": [], "samplers": []}]
+    doc["meshes"][0]["primitives"][0]["targets"] = [{"POSITION": 0}]
+    scene = api.read(write_gltf(tmp_path, doc, blob))
+    dropped = sorted(d.message for d in scene.diagnostics if d.code == "dropped")
+    assert dropped == ["animations dropped (a still scene is read)", "morph targets dropped",
+                       "node 'quads': skin (animation data) dropped",
+                       "node 'quads': weights (animation data) dropped",
+                       "skins dropped (a still scene is read)"]
+    assert all(d.loc is not None and d.loc.line > 0 for d in scene.diagnostics if d.code == "dropped")
+    assert len(scene.shapes) == 3  # the still geometry is kept
+
+
 # ---------------------------------------------------------------- errors
 
 
@@ -379,6 +442,110 @@ def test_texture_orientation_renders_upright_with_rs_pbrt(tmp_path):
                          tmp_path / "r" / "run")
     top, bottom = out[4:10, 12:24].mean((0, 1)), out[14:20, 12:24].mean((0, 1))
     assert top[0] > 3 * top[1] and bottom[1] > 3 * bottom[0], (top, bottom)
+
+
+def _textured_sample(tmp_path, material: dict):
+    """One quad covering [-1, 1]^2 with `material` and a 2x2 image 'mr.png'."""
+    from PIL import Image
+    (tmp_path / "in").mkdir(parents=True, exist_ok=True)
+    Image.fromarray(np.full((2, 2, 4), (10, 128, 250, 100), np.uint8)).save(tmp_path / "in" / "mr.png")
+    doc, blob = sample_gltf(yfov=math.radians(40.0), aspect=ASPECT)
+    doc["images"] = [{"uri": "mr.png"}]
+    doc["textures"] = [{"source": 0}]
+    doc["meshes"][0]["primitives"] = doc["meshes"][0]["primitives"][:1]
+    doc["materials"] = [material]
+    pos = np.array([[-1, -1, 0], [1, -1, 0], [1, 1, 0], [-1, 1, 0]], np.float32)
+    off = doc["bufferViews"][doc["accessors"][0]["bufferView"]]["byteOffset"]
+    blob = blob[:off] + pos.tobytes() + blob[off + pos.nbytes:]
+    return write_gltf(tmp_path / "in", doc, blob)
+
+
+def test_metallic_roughness_texture_channels_and_factors(tmp_path):
+    path = _textured_sample(tmp_path, {"name": "MR", "pbrMetallicRoughness": {
+        "metallicRoughnessTexture": {"index": 0}, "metallicFactor": 0.5, "roughnessFactor": 1.0}})
+    scene = api.read(path)
+    m = scene.materials["MR"]
+    rough = scene.textures[m.roughness.name]
+    assert (rough.channel, rough.kind, rough.encoding, rough.filename) == ("green", "float", "linear", "mr.png")
+    metal = scene.textures[m.metallic.name]  # B times metallicFactor
+    assert metal.scale == 0.5 and scene.textures[metal.tex.name].channel == "blue"
+    assert not [d for d in scene.diagnostics if "metallicRoughness" in d.message]
+
+
+def test_texture_transform_becomes_the_canonical_uv_transform(tmp_path):
+    tt = {"offset": [0.25, 0.5], "scale": [2.0, 3.0], "rotation": 0.3}
+    # MASK reads the same textureInfo again for its alpha channel: one note only
+    path = _textured_sample(tmp_path, {"name": "T", "alphaMode": "MASK", "pbrMetallicRoughness": {
+        "baseColorTexture": {"index": 0, "extensions": {"KHR_texture_transform": tt}}}})
+    scene = api.read(path)
+    assert scene.textures[scene.shapes[0].alpha.name].mapping == scene.textures[
+        scene.materials["T"].base_color.name].mapping
+    tex = scene.textures[scene.materials["T"].base_color.name]
+    mp = tex.mapping
+    # glTF uv' = s * uv + o with v down from the top; canonical v = 1 - v_glTF
+    for u, v in ((0.0, 0.0), (0.3, 0.7), (1.0, 1.0)):
+        gu, gv = 2.0 * u + 0.25, 3.0 * (1 - v) + 0.5
+        assert (mp.su * u + mp.du, mp.sv * v + mp.dv) == pytest.approx((gu, 1 - gv))
+    rotation = [d for d in scene.diagnostics if "rotation" in d.message]
+    assert len(rotation) == 1 and rotation[0].code == "approximated" and rotation[0].loc.line > 0
+
+
+def test_texture_offset_renders_shifted_with_rs_pbrt(tmp_path):
+    """An image red on top, green below, repeated, shifted by half its height with
+    KHR_texture_transform: green must now be on top."""
+    from PIL import Image
+    from renderers import render_rs_pbrt, require_rs_pbrt, shrink_pbrt_scene
+    require_rs_pbrt()
+    path = _textured_sample(tmp_path, {"name": "T", "pbrMetallicRoughness": {
+        "metallicFactor": 0.0,
+        "baseColorTexture": {"index": 0, "extensions": {"KHR_texture_transform": {"offset": [0.0, 0.5]}}}}})
+    img = np.zeros((8, 8, 3), np.uint8)
+    img[:4], img[4:] = (200, 10, 10), (10, 200, 10)
+    Image.fromarray(img).save(path.parent / "mr.png")
+    path.write_text(path.read_text().replace('"source": 0}', '"source": 0, "sampler": 0}').replace(
+        '"images"', '"samplers": [{"magFilter": 9728}], "images"'))
+    conv = api.convert(path, tmp_path / "conv", "pbrt-v3")
+    out = render_rs_pbrt(shrink_pbrt_scene(tmp_path / "conv", Path(conv.main_file).name, tmp_path / "r", W, 16),
+                         tmp_path / "r" / "run")
+    top, bottom = out[4:10, 12:24].mean((0, 1)), out[14:20, 12:24].mean((0, 1))
+    assert top[1] > 3 * top[0] and bottom[0] > 3 * bottom[1], (top, bottom)
+
+
+def test_alpha_modes(tmp_path):
+    def read(material):
+        folder = tmp_path / str(len(list(tmp_path.iterdir())))
+        return api.read(_textured_sample(folder, material))
+
+    base = {"baseColorFactor": [1, 1, 1, 0.4]}
+    assert read({"name": "A", "pbrMetallicRoughness": base}).shapes[0].alpha is None  # OPAQUE ignores alpha
+    assert read({"name": "A", "pbrMetallicRoughness": base, "alphaMode": "MASK"}).shapes[0].alpha == 0.0
+    assert read({"name": "A", "pbrMetallicRoughness": base, "alphaMode": "MASK",
+                 "alphaCutoff": 0.3}).shapes[0].alpha is None  # 0.4 >= 0.3: kept whole
+    blend = read({"name": "A", "pbrMetallicRoughness": base, "alphaMode": "BLEND"})
+    assert blend.shapes[0].alpha == 0.4
+    assert [d.code for d in blend.diagnostics if "BLEND" in d.message] == ["approximated"]
+    textured = read({"name": "A", "pbrMetallicRoughness": {"baseColorTexture": {"index": 0}},
+                     "alphaMode": "MASK"})
+    alpha = textured.textures[textured.shapes[0].alpha.name]
+    assert (alpha.channel, alpha.kind, alpha.filename) == ("alpha", "float", "mr.png")
+    assert [d.code for d in textured.diagnostics if "alphaMode MASK" in d.message] == ["approximated"]
+    with pytest.raises(SceneError, match="alphaMode 'CLIP': expected OPAQUE, MASK or BLEND"):
+        read({"name": "A", "alphaMode": "CLIP"})
+
+
+def test_mask_cut_out_renders_with_rs_pbrt(tmp_path):
+    """The blue strip's material is MASK with alpha under the cutoff: the strip
+    disappears and the white background light shows through."""
+    from renderers import render_rs_pbrt, require_rs_pbrt, shrink_pbrt_scene
+    require_rs_pbrt()
+    doc, blob = sample_gltf(yfov=math.radians(40.0), aspect=ASPECT)
+    doc["materials"][2]["alphaMode"] = "MASK"
+    doc["materials"][2]["pbrMetallicRoughness"]["baseColorFactor"][3] = 0.2
+    conv = api.convert(write_gltf(tmp_path / "in", doc, blob), tmp_path / "conv", "pbrt-v3")
+    out = render_rs_pbrt(shrink_pbrt_scene(tmp_path / "conv", Path(conv.main_file).name, tmp_path / "r", W, 16),
+                         tmp_path / "r" / "run")
+    strip = out[2:5, 8:28].mean((0, 1))
+    assert strip.min() > 0.8 and abs(strip[0] - strip[2]) < 0.1, strip  # white, not blue
 
 
 def test_embedded_glb_image_is_extracted_and_copied_on_write(tmp_path):

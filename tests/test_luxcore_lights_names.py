@@ -81,8 +81,8 @@ def test_sun_of_either_model_lights_luxcore_with_its_own_irradiance(model, tmp_p
     with the model's irradiance x scale: pixel = 0.5/pi x E x cos. The
     Hosek-Wilkie sun (Mitsuba 3) has no LuxCore equivalent: it becomes
     LuxCore's Preetham sun with a per-channel gain of the same irradiance,
-    reported `approximated`. Measured (16 spp): Preetham -0.2..+1.6%,
-    Hosek-Wilkie within 2% per channel."""
+    reported `approximated`. Measured (8x8 px, 16 spp): LuxCore / model
+    0.999, 1.007, 1.013 (R, G, B) for both models."""
     lux = require_pyluxcore()
     scene = _plane_scene(tmp_path)
     (sun,) = [x for x in scene.lights if isinstance(x, L.SunLight)]
@@ -118,7 +118,7 @@ def test_preetham_sky_is_baked_into_an_infinite_light_luxcore_renders_alike(tmp_
     bakes it (passes/sky.py) into an `infinite` light of an EXR written in
     the output folder, gamma 1. Rendered on a grey plane, the pixel is 0.5/pi
     times the model's irradiance integrated over the hemisphere. Measured
-    (64 spp, 512-px bake): within 1% per channel."""
+    (8x8 px, 64 spp, 512-px bake): 1.0004, 1.0009, 1.0011 (R, G, B)."""
     lux = require_pyluxcore()
     scene = _plane_scene(tmp_path)
     s = tuple(_unit(SUN))
@@ -175,7 +175,7 @@ def _odd_scene(tmp_path: Path):
 
 def test_odd_names_are_made_safe_unique_and_stable(tmp_path):
     """Every name written (textures, materials, objects, lights, volumes) is letters,
-    digits and '_', distinct names stay distinct,
+    digits, '_' and '-', distinct names stay distinct,
     every reference points at a defined name, renames are reported, and
     writing twice gives the same files."""
     texts = []
@@ -186,7 +186,7 @@ def test_odd_names_are_made_safe_unique_and_stable(tmp_path):
     scn = texts[0]
     defined: dict[str, set[str]] = {}
     for kind, name in re.findall(r"^scene\.(\w+)\.([^.\s=]+)\.", scn, re.M):
-        assert re.fullmatch(r"[A-Za-z0-9_]+", name), name
+        assert re.fullmatch(r"[A-Za-z0-9_-]+", name), name
         defined.setdefault(kind, set()).add(name)
     assert len(defined["materials"]) == 2 and len(defined["textures"]) == 2 and len(defined["objects"]) == 2
     assert len(defined["volumes"]) == 1 and len(defined["lights"]) == 1
@@ -215,3 +215,15 @@ def test_odd_names_render_with_the_right_textures(tmp_path):
     print("x > 0", green, "x < 0", checks)
     assert green[1] > 4 * green[0] and green[1] > 4 * green[2]
     assert checks[0] > 4 * checks[1] and checks[2] > 4 * checks[1]
+
+
+def test_baked_sky_output_is_deterministic(tmp_path):
+    """The same scene written twice: the same files, byte for byte (the baked EXR too)."""
+    blobs = []
+    for n in range(2):
+        scene = _plane_scene(tmp_path)
+        scene.lights.append(L.SkyLight(name="sky", direction=tuple(_unit(SUN)), turbidity=3.0, model="preetham"))
+        res = sceneport.write(scene, tmp_path / f"out{n}", "luxcore")
+        blobs.append(sorted((Path(f).name, Path(f).read_bytes()) for f in res.files))
+    assert any(name.endswith(".exr") for name, _ in blobs[0])
+    assert blobs[0] == blobs[1]

@@ -42,6 +42,7 @@ EXPLAINED = [
     (r"lights\[\d+\]\.transform", r"rotation about"),
     (r"shapes\[\d+\]\.name", r"unnamed shapes are named"),
     (r"\.filename", r"copied as"),
+    (r"lights\[\d+\]\.filename", r"rows resampled"),  # Mitsuba 3 rows centred (passes/envmap.py): a new EXR
     (r"media\['[^']+'\]\.(sigma_a|sigma_s|scale|emission)", r"folded into its coefficients"),
     (r"shapes: length|groups\[|instances: length", r"instances expanded into objects"),
 ]
@@ -91,8 +92,6 @@ LUXCORE_TO_MITSUBA_GAPS = {
     # yet (path depth counting of volume events is a suspect).
     "luxcore/media__media": "0.95x noise but Mitsuba 21% brighter (mean 0.144 vs 0.118) once both scatter "
                             "multiply; the rest is not understood yet",
-    "luxcore/sky__sky2": "the Mitsuba 3 writer writes the sun and the sky as two environment emitters, "
-                         "which Mitsuba 3 refuses ('Only one environment emitter can be specified per scene')",
 }
 
 

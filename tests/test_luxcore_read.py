@@ -121,11 +121,12 @@ def _read_scn(tmp_path, scn: str):
 
 @pytest.mark.parametrize("ground", [False, True])
 def test_sky2_and_sun_read_in_canonical_units(ground, tmp_path):
-    """sky2 and sun radiance are Mitsuba 3 sunsky's times LUXCORE_SKY2_SCALE
+    """sky2 radiance is Mitsuba 3 sunsky's times LUXCORE_SKY2_SCALE
     (measured, assets/sky.py): a grey gain g reads as scale g x that; sky2
-    without its ground continues the horizon below it; the sun is LuxCore's
-    own model, not Hosek-Wilkie's. Written back, the gains are g again."""
-    from sceneport.assets.sky import LUXCORE_SKY2_SCALE
+    without its ground continues the horizon below it; the sun is the
+    Preetham sun, scale g x PREETHAM_NITS_PER_UNIT (measured, tests/test_sky.py).
+    Written back, the gains are g again."""
+    from sceneport.assets.sky import LUXCORE_SKY2_SCALE, PREETHAM_NITS_PER_UNIT
     from sceneport.scene import lights as L
     scn = ("scene.lights.sky.type = sky2\nscene.lights.sky.dir = 0 0.6 0.8\nscene.lights.sky.gain = 2 2 2\n"
            "scene.lights.sun.type = sun\nscene.lights.sun.dir = 0 0.6 0.8\nscene.lights.sun.gain = 2 2 2\n")
@@ -134,8 +135,8 @@ def test_sky2_and_sun_read_in_canonical_units(ground, tmp_path):
     scene = _read_scn(tmp_path, scn)
     sky = next(x for x in scene.lights if isinstance(x, L.SkyLight))
     sun = next(x for x in scene.lights if isinstance(x, L.SunLight))
-    assert math.isclose(sky.scale, 2 * LUXCORE_SKY2_SCALE) and math.isclose(sun.scale, 2 * LUXCORE_SKY2_SCALE)
-    assert sun.model == "luxcore" and sky.model == "hosek-wilkie"
+    assert math.isclose(sky.scale, 2 * LUXCORE_SKY2_SCALE) and math.isclose(sun.scale, 2 * PREETHAM_NITS_PER_UNIT)
+    assert sun.model == "preetham" and sky.model == "hosek-wilkie"
     assert sky.below_horizon == ("black" if ground else "horizon")
     assert "luxcore:gain" not in sky.params and not sun.params
     assert scene.options.film.exposure == 1.0

@@ -42,6 +42,9 @@ CASES = [
      "scene.lxs:4:1: error: MotionBegin without MotionEnd"),
     ("wrong colour length", {"scene.lxs": HEAD + 'Material "matte" "color Kd" [0.5 0.5]\n'},
      'scene.lxs:4:18: error: parameter "color Kd": 2 values is not a multiple of 3'),
+    ("screen window length", {"scene.lxs": 'LookAt 0 -5 0  0 0 0  0 0 1\n'
+                                           'Camera "perspective" "float screenwindow" [-1 1 -1]\nWorldBegin\n'},
+     'scene.lxs:2:22: error: Camera: "float screenwindow" needs 4 values'),
     ("unbalanced", {"scene.lxs": HEAD + "AttributeBegin\nShape \"trianglemesh\" " + TRI + "\n"},
      "scene.lxs:4:1: error: AttributeBegin without a matching AttributeEnd"),
     ("area light type", {"scene.lxs": HEAD + 'AreaLightSource "diffuse"\nShape "trianglemesh" ' + TRI + "\n"},

@@ -4,7 +4,9 @@ luxrender tests.
 ParseLXS runs in a child process: after a parse error pyluxcore 2.11 aborts
 the interpreter ("PyThreadState_Get: the GIL is released"). The child writes
 what ParseLXS made as a LuxCore `.cfg`/`.scn` pair, which
-`sceneport.verify.luxcore.render` renders with a fixed linear pipeline.
+`sceneport.verify.luxcore_process.render` renders (in another child: pyluxcore
+is never imported into the test process, see tests/conftest.py) with a fixed
+linear pipeline.
 
 Fix-ups of ParseLXS's own faults (pyluxcore 2.11.2), applied to every file
 alike, so that a comparison measures the scenes and not the importer:
@@ -60,14 +62,13 @@ class ParseLXSError(RuntimeError):
 
 
 def require_pyluxcore() -> None:
-    """Skip the calling test when pyluxcore cannot be imported (imported the
-    way sceneport.verify.luxcore does, which keeps its banner off stdout)."""
+    """Skip the calling test when pyluxcore is not installed (checked without
+    importing it into the test process)."""
     import pytest
-    try:
-        from sceneport.verify import luxcore
-        luxcore._pyluxcore()
-    except Exception as e:  # LuxCoreUnavailable, or the module missing
-        pytest.skip(f"pyluxcore unavailable: {e}")
+    from sceneport.verify.luxcore_process import unavailable
+    why = unavailable()
+    if why:
+        pytest.skip(f"pyluxcore unavailable: {why}")
 
 
 def parse(lxs: str, workdir: str, default_window: bool = False) -> str:
@@ -87,6 +88,6 @@ def parse(lxs: str, workdir: str, default_window: bool = False) -> str:
 
 def render(lxs: str, workdir: str, width: int = 32, spp: int = 32, seed: int = 1, default_window: bool = False):
     """A linear float image (h, w, 3) of `lxs` as ParseLXS reads it."""
-    from sceneport.verify.luxcore import render as lux_render
+    from sceneport.verify.luxcore_process import render as lux_render
     cfg = parse(lxs, workdir, default_window)
     return lux_render(cfg, width=width, spp=spp, seed=seed, root=os.path.dirname(os.path.abspath(lxs))).image

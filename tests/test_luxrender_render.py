@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from conftest import corpus_params, entry_path
+from conftest import CORPUS, corpus_entries, corpus_params, entry_path
 from test_luxrender_parselxs import ParseLXSError, render, require_pyluxcore
 from sceneport import api
 
@@ -131,7 +131,7 @@ def test_pbrt_camera_keeps_its_handedness_in_lxs(tmp_path):
 
 def _via_luxcore(src, tmp_path, width, seed=1):
     """`src` read by our .lxs reader, written by the LuxCore writer, rendered."""
-    from sceneport.verify.luxcore import render as luxcore_render
+    from sceneport.verify.luxcore_process import render as luxcore_render
     cfg = api.write(api.read(src), tmp_path / "luxcore", "luxcore").main_file
     r = luxcore_render(cfg, width=width, spp=SPP, seed=seed)
     assert not r.warnings(), r.warnings()
@@ -151,16 +151,37 @@ def test_fixture_converted_to_luxcore_renders_like_parselxs(tmp_path):
     assert abs(ours.mean() / a.mean() - 1) < 0.06
 
 
-# Measured with the LuxCore writer of today (formats/luxcore, not ours): the
-# converted .cfg does not load, so these cannot be compared yet either.
+# Measured 2026-12-13 06:58 UTC with the LuxCore writer of that day: the
+# three converted .cfg now load and render in LuxCore (16 px, 4 spp, mean
+# 0.23, 4.79, 24.9), but do not match ParseLXS of the original, which is
+# itself wrong for them (PARSELXS_WRONG); the ratios below (ours / ParseLXS)
+# are far beyond its material errors and point at the sun's brightness in
+# one of the two (not found yet).
 LUXCORE_WRITER_GAPS = {
-    "luxrender-testsuite/uvmaptest": "LuxCore refuses the converted sun: 'Wrong number of values in property: "
-                                     "scene.lights.light0.gain'",
-    "luxrender-testsuite/fullcornell-path": "LuxCore refuses the converted sun: 'Wrong number of values in property: "
-                                            "scene.lights.light0.gain'",
-    "luxrender-testsuite/mattetranslucenttest": "LuxCore refuses the converted texture name: 'Syntax error in texture "
-                                                "name: diffusescreen--Kt.value'",
+    "luxrender-testsuite/uvmaptest": "converted scene loads in LuxCore; measured mean ratio to ParseLXS 0.000, "
+                                     "block diff 57134 vs noise 0.021 (sun brightness, not found yet)",
+    "luxrender-testsuite/fullcornell-path": "converted scene loads in LuxCore; measured mean ratio to ParseLXS "
+                                            "0.005, block diff 215 vs noise 0.068 (sun brightness, not found yet)",
+    "luxrender-testsuite/mattetranslucenttest": "converted scene loads in LuxCore; measured mean ratio to ParseLXS "
+                                                "2.25, block diff 0.77 vs noise 0.030",
 }
+
+
+@pytest.mark.parametrize("name", sorted(LUXCORE_WRITER_GAPS))
+def test_corpus_scene_converted_to_luxcore_loads_in_luxcore(name, tmp_path):
+    """What LUXCORE_WRITER_GAPS used to say failed (a sun "gain" of the
+    wrong length, a texture name LuxCore's syntax refuses): the converted
+    scene must load and render in LuxCore to a finite, non-black image."""
+    from sceneport.verify import luxcore_process as lux
+    from test_luxcore_helpers import small
+    require_pyluxcore()
+    rows = [r for r in corpus_entries("luxrender-v1") if r["path"] == name]
+    if not rows:
+        pytest.skip(f"corpus scene {name} not found under {CORPUS}")
+    scene = api.read(str(entry_path(rows[0])))
+    out = api.write(small(scene, 16, 4), str(tmp_path / "lux"), "luxcore")
+    image = lux.render(out.main_file, spp=4).image
+    assert np.isfinite(image).all() and image.mean() > 0
 
 
 @pytest.mark.parametrize("row", corpus_params("luxrender-v1"))

@@ -9,6 +9,8 @@ import math
 import numpy as np
 import pytest
 
+from sceneport.formats.mitsuba.sky import SKY06_TO_CANONICAL, SUN06_TO_CANONICAL
+
 from conftest import corpus_params, entry_path
 from sceneport.diagnostics import Diagnostics, SceneError
 from sceneport.formats.mitsuba.read import read
@@ -592,7 +594,9 @@ def test_every_mitsuba06_plugin_is_lowered():
     sun, sky, env = scene.lights
     assert sun.direction == pytest.approx((0, 2 ** -0.5, 2 ** -0.5)) and sky.up == (0.0, 1.0, 0.0)
     # 0.6 sky.cpp is Hosek-Wilkie; only its sun (sunmodel.h) is Preetham's
-    assert (sky.scale, sun.scale, sky.model, sun.model) == (2.0, 1.0, "hosek-wilkie", "preetham")
+    # and their units are folded into the scales (formats/mitsuba/sky.py)
+    assert (sky.model, sun.model) == ("hosek-wilkie", "preetham")
+    assert (sky.scale, sun.scale) == pytest.approx((2.0 * SKY06_TO_CANONICAL, 1.0 * SUN06_TO_CANONICAL))
     assert env.scale == 3.0
     o = scene.options
     assert (o.sampler.kind, o.filter.kind, o.film.kind, o.film.exposure) == ("halton", "lanczos", "ldr", 2.0)

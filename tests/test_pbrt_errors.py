@@ -35,6 +35,8 @@ CASES = [
     ("index out of range", {"scene.pbrt": GOOD_HEAD + 'Shape "trianglemesh" "integer indices" [0 1 5] '
                                                      '"point3 P" [0 0 0 1 0 0 0 1 0]\n'},
      "scene.pbrt:4:1: error: trianglemesh: index 5 out of range for 3 points"),
+    ("crop window length", {"scene.pbrt": 'Film "rgb" "float cropwindow" [ 0 1 0 ]\n' + GOOD_HEAD},
+     'scene.pbrt:1:1: error: Film: "float cropwindow" needs 4 values'),
     ("unbalanced", {"scene.pbrt": GOOD_HEAD + "AttributeBegin\nShape \"sphere\"\n"},
      "scene.pbrt:4:1: error: AttributeBegin without a matching AttributeEnd"),
 ]

@@ -617,7 +617,9 @@ def test_mitsuba3_writer_keeps_hosek_wilkie_as_sunsky(tmp_path):
     scene = Scene(lights=[L.SkyLight(direction=sun, turbidity=3.0), L.SunLight(direction=sun, turbidity=3.0)])
     res = sceneport.write(scene, tmp_path / "out", "mitsuba-3")
     text = Path(res.main_file).read_text()
-    assert text.count('type="sunsky"') == 2 and "envmap" not in text
+    # one emitter: Mitsuba 3 takes a single environment emitter per scene
+    assert text.count('type="sunsky"') == 1 and "envmap" not in text
+    assert '"sun_scale" value="1"' in text and '"sky_scale" value="1"' in text
 
 
 def _grey_scene(scene):

@@ -44,7 +44,7 @@ def test_srgb_png_is_copied_for_mitsuba_with_its_encoding(tmp_path):
     diags = Diagnostics()
     rel, enc = TX.texture_for_target("wood.png", "srgb", "mitsuba-3", out, diags, str(tmp_path))
     out.commit()
-    assert (rel, enc) == ("textures/wood.png", "srgb")
+    assert (rel, enc) == ("wood.png", "srgb")  # a name inside the scene folder is kept
     assert (tmp_path / "out" / rel).read_bytes() == src.read_bytes()
 
 
@@ -57,7 +57,7 @@ def test_encoding_the_target_cannot_declare_becomes_exact_linear_float(target, e
     diags = Diagnostics()
     rel, enc = TX.texture_for_target("t.png", encoding, target, out, diags, str(tmp_path))
     out.commit()
-    assert enc == "linear" and rel == "textures/t.exr"
+    assert enc == "linear" and rel == "t.exr"
     got = read_image(tmp_path / "out" / rel)
     want = TX.decode(img / 255.0, encoding)
     assert np.max(np.abs(got - want)) < 1e-6
@@ -68,7 +68,7 @@ def test_pbrt_v4_keeps_a_gamma_png_as_it_is(tmp_path):
     _png(tmp_path / "t.png", _patch(200))
     out = Output(str(tmp_path / "out"))
     rel, enc = TX.texture_for_target("t.png", "gamma 2.2", "pbrt-v4", out, Diagnostics(), str(tmp_path))
-    assert (rel, enc) == ("textures/t.png", "gamma 2.2")
+    assert (rel, enc) == ("t.png", "gamma 2.2")
 
 
 def test_float_file_the_target_cannot_read_is_rewritten(tmp_path):
@@ -78,8 +78,19 @@ def test_float_file_the_target_cannot_read_is_rewritten(tmp_path):
     out = Output(str(tmp_path / "out"))
     rel, enc = TX.texture_for_target("h.hdr", "srgb", "pbrt-v3", out, Diagnostics(), str(tmp_path))
     out.commit()
-    assert (rel, enc) == ("textures/h.exr", "linear")  # float files are linear whatever was said
+    assert (rel, enc) == ("h.exr", "linear")  # float files are linear whatever was said
     assert np.array_equal(read_image(tmp_path / "out" / rel), read_image(tmp_path / "h.hdr"))
+
+
+def test_texture_outside_the_scene_folder_goes_to_textures(tmp_path):
+    (tmp_path / "scene").mkdir()
+    src = _png(tmp_path / "far.png", _patch(10))
+    out = Output(str(tmp_path / "out"))
+    rel, _ = TX.texture_for_target(str(src), "srgb", "mitsuba-3", out, Diagnostics(), str(tmp_path / "scene"))
+    rel2, _ = TX.texture_for_target("../far.png", "gamma 2.2", "mitsuba-3", out, Diagnostics(), str(tmp_path / "scene"))
+    out.commit()
+    assert (rel, rel2) == ("textures/far.png", "textures/far.exr")
+    assert (tmp_path / "out" / rel).read_bytes() == src.read_bytes()
 
 
 def test_missing_texture_is_reported_not_fatal(tmp_path):
@@ -185,3 +196,25 @@ def test_rs_pbrt_renders_the_converted_gamma_texture_at_its_linear_value(tmp_pat
     want = (90 / 255) ** 1.8
     assert abs(got / want - 1) < 0.02, (got, want)
     assert abs(got / float(TX.decode(90 / 255, "srgb")) - 1) > 0.3
+
+
+def test_non_power_of_two_texture_is_resized_for_pbrt_v3_without_overshoot(tmp_path):
+    """pbrt-v3 would Lanczos-resample it (ringing above 1); written resized
+    to powers of two with values still inside the source's range."""
+    img = np.zeros((5, 7, 3), dtype=np.uint8)
+    img[:, 3:] = 255  # a sharp edge: the worst case for a ringing filter
+    _png(tmp_path / "e.png", img)
+    for target in ("pbrt-v3", "pbrt-v3/rs_pbrt"):
+        out = Output(str(tmp_path / target.replace("/", "_")))
+        diags = Diagnostics()
+        rel, enc = TX.texture_for_target("e.png", "srgb", target, out, diags, str(tmp_path))
+        out.commit()
+        got = read_image(tmp_path / target.replace("/", "_") / rel)
+        assert (rel, enc, got.shape) == ("e.png", "srgb", (8, 8, 3))
+        assert got.min() >= 0 and got.max() <= 1 and got[:, 0].max() == 0 and got[:, -1].min() == 1
+        assert [d.code for d in diags] == ["approximated"]
+    # other targets keep the file as it is
+    out = Output(str(tmp_path / "mi"))
+    rel, _ = TX.texture_for_target("e.png", "srgb", "mitsuba-3", out, Diagnostics(), str(tmp_path))
+    out.commit()
+    assert (tmp_path / "mi" / rel).read_bytes() == (tmp_path / "e.png").read_bytes()

@@ -9,10 +9,17 @@ offset). Scalars are plain Python values; their offsets are in the parent's
 
 Strict JSON (RFC 8259), plus what Tungsten's rapidjson accepts in its
 files: nothing else (no comments, no trailing commas).
+
+Speed: Python's C-backed `json` module parses the values; one regex scan of
+the text finds where each object, array, key and value starts, and a walk of
+the parsed tree (in document order, the order of the scan) attaches those
+offsets. The hand-written parser is kept to report the exact error of bad
+input (measured speeds: tests/test_jsonloc.py).
 """
 
 from __future__ import annotations
 
+import gc
 import json
 import re
 
@@ -173,10 +180,8 @@ class _Parser:
                              else "invalid JSON: unexpected end of file in array")
 
 
-def parse(text: str, filename: str) -> tuple[object, LineIndex, list[tuple[int, str]]]:
-    """Parse a whole JSON document; raises SceneError with file:line:col.
-    Returns the value, the line index and the repeated keys that were ignored."""
-    lines = LineIndex(filename, text)
+def _slow_parse(text: str, lines: LineIndex):
+    """The hand-written parser: slow, but its errors say what was expected."""
     p = _Parser(text, lines)
     i = p.ws(0)
     if text.startswith("\ufeff"):
@@ -185,7 +190,115 @@ def parse(text: str, filename: str) -> tuple[object, LineIndex, list[tuple[int, 
     j = p.ws(j)
     if j != len(text):
         raise p.error(j, "invalid JSON: extra data after the document")
-    return val, lines, p.duplicates
+    return val, p.duplicates
+
+
+# One token per match: a key with its ':' (group 1: a string followed by ':'
+# can only be a key), another string (matched so that its contents are
+# skipped), a flat list of numbers (one token, so that vertex data costs one
+# match), or a bracket. Numbers, true, false and null outside flat lists are
+# skipped: their positions come from the parent key's ':'.
+_TOKEN = re.compile(r'("[^"\\]*(?:\\.[^"\\]*)*"[ \t\n\r]*:[ \t\n\r]*)|"[^"\\]*(?:\\.[^"\\]*)*"|'
+                    + _FLAT_NUMBERS.pattern + r'|[{}\[\]]')
+
+
+def _scan(text: str) -> list:
+    """Containers of a valid document in pre-order: (offset, key offsets,
+    value offsets) for an object, (offset, None, None) for an array."""
+    records = []
+    stack: list = []  # the open containers' records
+    keys = values = None  # offset lists of the innermost open object
+    for m in _TOKEN.finditer(text):
+        if m.lastindex:  # a key
+            keys.append(m.start())
+            values.append(m.end())
+            continue
+        start = m.start()
+        c = text[start]
+        if c == "{":
+            rec = (start, [], [])
+            records.append(rec)
+            stack.append(rec)
+            keys, values = rec[1], rec[2]
+        elif c == "[":
+            records.append((start, None, None))
+            if m.end() - start == 1:  # not a flat number list: its items follow
+                stack.append(records[-1])
+        elif c == "}" or c == "]":
+            stack.pop()
+            if stack and stack[-1][1] is not None:
+                keys, values = stack[-1][1], stack[-1][2]
+    return records
+
+
+class _Pairs(list):
+    """An object's (key, value) pairs as json gives them, repeats included."""
+
+
+class _BadConstant(ValueError):
+    pass
+
+
+def _no_constant(name):
+    raise _BadConstant(name)  # NaN, Infinity: not JSON (RFC 8259 section 6)
+
+
+def _attach(tree, records: list, duplicates: list):
+    """The parsed tree rebuilt as JObject/JArray with the scan's offsets."""
+    it = iter(records)
+    containers = (_Pairs, list)
+
+    def build(v):
+        if type(v) is _Pairs:
+            pos, key_pos, value_pos = next(it)
+            o = JObject(pos)
+            # children first, in document order: their records come next in the scan
+            values = [build(x) if type(x) in containers else x for _, x in v]
+            keys = [k for k, _ in v]
+            if len(set(keys)) == len(keys):
+                dict.update(o, zip(keys, values))
+                o.key_pos = dict(zip(keys, key_pos))
+                o.value_pos = dict(zip(keys, value_pos))
+                return o
+            for k, val, kp, vp in zip(keys, values, key_pos, value_pos):
+                if k in o:
+                    # rapidjson keeps both members; Tungsten's FindMember finds the first
+                    duplicates.append((kp, k))
+                else:
+                    o[k] = val
+                    o.key_pos[k] = kp
+                    o.value_pos[k] = vp
+            return o
+        a = JArray(next(it)[0])
+        a.extend([build(x) if type(x) in containers else x for x in v])
+        return a
+
+    return build(tree) if type(tree) in containers else tree
+
+
+def parse(text: str, filename: str) -> tuple[object, LineIndex, list[tuple[int, str]]]:
+    """Parse a whole JSON document; raises SceneError with file:line:col.
+    Returns the value, the line index and the repeated keys that were ignored."""
+    lines = LineIndex(filename, text)
+    body = text[1:] if text.startswith("\ufeff") else text
+    # Many small containers are made and none is garbage: the cyclic
+    # collector's passes would cost a third of the time.
+    gc_was_on = gc.isenabled()
+    gc.disable()
+    try:
+        try:
+            tree = json.loads(body, object_pairs_hook=_Pairs, parse_constant=_no_constant)
+        except (ValueError, RecursionError) as e:
+            _slow_parse(text, lines)  # raises the located, worded error
+            raise SceneError(f"invalid JSON: {getattr(e, 'msg', e)}",  # not reached for bad JSON
+                             lines.loc(getattr(e, "pos", 0))) from None
+        duplicates: list[tuple[int, str]] = []
+        val = _attach(tree, _scan(text), duplicates)
+    finally:
+        if gc_was_on:
+            gc.enable()
+    duplicates.sort()
+    return val, lines, duplicates
 
 
 def loc_of_key(obj: JObject, key: str, lines: LineIndex) -> SourceLoc:

@@ -27,8 +27,10 @@ white light). So "pbrt-v3/rs_pbrt" is a target of its own here: pbrt-v3 as
 rs_pbrt reads it, chosen by writing for the renderer "rs_pbrt"
 (`Output.renderer`, the CLI's `--for rs_pbrt`).
 
-Names are stable: ``textures/<stem>.<ext>`` (numbered by `Output.unique`
-when taken), so the same input gives the same output.
+Names are stable: a relative name inside the scene's folder keeps its path
+(its extension changed when converted), any other goes to
+``textures/<stem>.<ext>``; numbered by `Output.unique` when taken, so the
+same input gives the same output.
 """
 
 from __future__ import annotations
@@ -56,10 +58,13 @@ READS = {
     "mitsuba-0.6": (".exr", ".hdr", ".rgbe", ".pfm", ".png", ".jpg", ".jpeg", ".tga", ".bmp"),
     "luxcore": (".exr", ".hdr", ".pfm", ".png", ".jpg", ".jpeg", ".tga", ".bmp"),
     "luxrender": (".exr", ".hdr", ".pfm", ".png", ".jpg", ".jpeg", ".tga", ".bmp"),
+    # tungsten src/core/io/ImageIO.cpp: stb_image types, .hdr, and .exr
+    # only when built with OpenEXR, so float files are written as .hdr
+    "tungsten": (".hdr", ".png", ".jpg", ".jpeg", ".tga", ".bmp"),
 }
 # The float format written when a conversion is needed.
 FLOAT_EXT = {"pbrt-v3": ".exr", "pbrt-v3/rs_pbrt": ".exr", "pbrt-v4": ".exr", "mitsuba-3": ".exr", "mitsuba-0.6": ".exr",
-             "luxcore": ".exr", "luxrender": ".exr"}
+             "luxcore": ".exr", "luxrender": ".exr", "tungsten": ".hdr"}
 # Environment maps: the type written for each target (see the module doc).
 ENV_MAP_EXT = {"pbrt-v3": ".exr", "pbrt-v3/rs_pbrt": ".hdr", "pbrt-v4": ".exr", "mitsuba-3": ".exr", "mitsuba-0.6": ".exr",
                "luxcore": ".exr", "luxrender": ".exr"}
@@ -75,6 +80,8 @@ EXPRESSIBLE = {
     "mitsuba-0.6": ("srgb", "linear", "gamma"),
     "luxcore": ("linear", "gamma"),
     "luxrender": ("linear", "gamma"),
+    # tungsten src/core/textures/BitmapTexture.cpp: bool gamma_correct (sRGB)
+    "tungsten": ("srgb", "linear"),
 }
 
 
@@ -133,13 +140,61 @@ def _stem(filename: str) -> str:
     return os.path.splitext(base)[0] or "image"
 
 
+def _written_name(filename: str, ext: str) -> str:
+    """Where a texture goes in the output folder: a relative name inside the
+    scene's folder keeps its path (so names survive a round trip, as
+    formats/asset_copy.py does), anything else goes to ``textures/``; `ext`
+    is the extension written."""
+    norm = os.path.normpath(filename)
+    if os.path.isabs(filename) or norm.startswith(".."):
+        return f"textures/{_stem(filename)}{ext}"
+    return os.path.join(os.path.dirname(norm), _stem(filename) + ext).replace(os.sep, "/")
+
+
+# pbrt-v3 (src/core/mipmap.h, MIPMap constructor, and rs_pbrt's port)
+# resamples a texture whose sides are not powers of two with a Lanczos
+# windowed sinc and clamps the result only below at 0: a sharp 8-bit image
+# rings above 1, and a "substrate" Ks above 1 makes FresnelBlend's diffuse
+# term (1 - Rs) negative, which rs_pbrt's path integrator panics on
+# (integrators/path.rs:138; measured on luxrender-testsuite/fullcornell-path,
+# whose Ks is a 1009x953 image). Such images are written already resized to
+# powers of two with a filter of non-negative weights, so nothing overshoots.
+POW2_TARGETS = ("pbrt-v3", "pbrt-v3/rs_pbrt")
+
+
+def _is_pow2(n: int) -> bool:
+    return n > 0 and n & (n - 1) == 0
+
+
+def _resize_to_pow2(img: np.ndarray) -> np.ndarray:
+    """Resize to the nearest powers of two (rounded up) with PIL's bilinear
+    (triangle) filter: non-negative weights, so values stay in range."""
+    from PIL import Image
+    h, w = img.shape[:2]
+    size = (1 << max(w - 1, 0).bit_length(), 1 << max(h - 1, 0).bit_length())
+    chans = [np.asarray(Image.fromarray(np.ascontiguousarray(img[..., c], dtype=np.float32), "F")
+                        .resize(size, Image.BILINEAR)) for c in range(img.shape[2])]
+    return np.stack(chans, -1).astype(np.float32)
+
+
+def _image_size(path: str) -> tuple[int, int] | None:
+    try:
+        from PIL import Image
+        with Image.open(path) as im:
+            return im.size
+    except Exception:  # not a PIL type (EXR, PFM...): read it whole
+        return None
+
+
 def texture_for_target(filename: str, encoding: str, target: str, out: Output,
-                       diagnostics: Diagnostics, base_dir: str = ".") -> tuple[str, str]:
+                       diagnostics: Diagnostics, base_dir: str = ".",
+                       copied: dict | None = None) -> tuple[str, str]:
     """Make an image texture readable by `target`: returns (file name inside
     the output folder, encoding the writer must declare). The file is copied
     when the target reads its type and can declare its encoding (or it is a
     float file); otherwise it is decoded to linear and written as a float
-    file (``encoding`` then "linear")."""
+    file (``encoding`` then "linear"). `copied` (optional) remembers plain
+    copies so that one file read with two encodings is copied once."""
     src = filename if os.path.isabs(filename) else os.path.join(base_dir, filename)
     ext = os.path.splitext(filename)[1].lower()
     is_float = ext in FLOAT_EXTS
@@ -148,8 +203,27 @@ def texture_for_target(filename: str, encoding: str, target: str, out: Output,
         raise SceneError(f"no image rules for target '{target}'")
     declared = "linear" if is_float else encoding
     formats = ("", target)
+    resize = False
+    if target in POW2_TARGETS and os.path.exists(src):
+        size = _image_size(src)
+        if size is None:
+            size = read_image(src).shape[1::-1]
+        resize = not (_is_pow2(size[0]) and _is_pow2(size[1]))
+    if resize and ext in reads and (is_float or can_express(encoding, target)):
+        # same type and encoding, only the size changed (see POW2_TARGETS)
+        stored = _resize_to_pow2(read_image(src))
+        rel = out.unique(_written_name(filename, ext if ext in (".exr", ".pfm") else ".png"))
+        write_image(out.path(rel), stored)
+        diagnostics.add("approximated", f"texture '{filename}' resized to {stored.shape[1]}x{stored.shape[0]} "
+                        f"(bilinear) as {rel}: {target} would resample it with a ringing Lanczos filter",
+                        formats=formats)
+        return rel, declared
     if ext in reads and (is_float or can_express(encoding, target)):
-        rel = out.unique(f"textures/{os.path.basename(filename)}")
+        if copied is not None and ("image-copy", filename) in copied:
+            return copied[("image-copy", filename)], declared
+        rel = out.unique(_written_name(filename, os.path.splitext(filename)[1]))
+        if copied is not None:
+            copied[("image-copy", filename)] = rel
         if os.path.exists(src):
             out.copy(src, rel)
         else:
@@ -159,14 +233,34 @@ def texture_for_target(filename: str, encoding: str, target: str, out: Output,
         diagnostics.add("missing-file", f"texture '{filename}' does not exist; not converted", formats=formats)
         return filename, declared
     stored = read_image(src)  # values as stored, 0..1 for 8-bit
+    if resize:
+        stored = _resize_to_pow2(stored)
+        diagnostics.add("approximated", f"texture '{filename}' resized to {stored.shape[1]}x{stored.shape[0]} "
+                        f"(bilinear): {target} would resample it with a ringing Lanczos filter", formats=formats)
     linear = stored if is_float else decode(stored, encoding).astype(np.float32)
-    rel = out.unique(f"textures/{_stem(filename)}{FLOAT_EXT[target]}")
+    rel = out.unique(_written_name(filename, FLOAT_EXT[target]))
     write_image(out.path(rel), linear)
     why = (f"{target} cannot read {ext} files" if ext not in reads
            else f"{target} cannot declare the '{encoding}' encoding")
     diagnostics.add("asset", f"texture '{filename}' converted to linear float {rel} ({why})",
                     severity="note", formats=formats)
     return rel, "linear"
+
+
+def image_texture_for_target(tex, target: str, out: Output, diagnostics: Diagnostics, base_dir: str,
+                             converted: dict):
+    """`tex` (an `ImageTexture`) with its file made readable by `target`
+    through `texture_for_target`: a copy whose `filename` is the name written
+    inside the output folder (not to be copied again) and whose `encoding` is
+    what the writer must declare. `converted` (kept by the writer) makes a
+    file used by several textures convert once."""
+    import dataclasses
+    key = ("image-texture", tex.filename, tex.encoding)
+    if key not in converted:
+        converted[key] = texture_for_target(tex.filename, tex.encoding, target, out, diagnostics, base_dir,
+                                            converted)
+    rel, encoding = converted[key]
+    return dataclasses.replace(tex, filename=rel.replace(os.sep, "/"), encoding=encoding)
 
 
 # ------------------------------------------------------------ environment maps

@@ -18,6 +18,13 @@ Conventions mapped to the canonical model:
   perceptual roughness, eta from KHR_materials_ior, spec_trans from
   KHR_materials_transmission); emission from `emissiveFactor` times
   KHR_materials_emissive_strength on the shapes that use the material.
+  metallicRoughnessTexture: float image textures reading channel G
+  (roughness) and B (metallic), times their factors; KHR_texture_transform:
+  the texture's uv mapping (no rotation in the model); alphaMode MASK/BLEND:
+  the shapes' cut-out `alpha`; normalTexture: the material's normal map;
+  occlusionTexture: dropped (a path tracer computes occlusion).
+- Sparse accessors are applied; skins, morph targets and animations are
+  reported dropped (a still scene is read).
 - KHR_lights_punctual: point and spot in candela, directional in lux, taken
   as the renderer's intensity and irradiance numbers (1 cd -> intensity 1),
   with a note: renderers have no photometric units.
@@ -51,7 +58,7 @@ _COMPONENTS = {5120: "i1", 5121: "u1", 5122: "<i2", 5123: "<u2", 5125: "<u4", 51
 _NORMALIZE = {5120: 127.0, 5121: 255.0, 5122: 32767.0, 5123: 65535.0}
 _WIDTH = {"SCALAR": 1, "VEC2": 2, "VEC3": 3, "VEC4": 4, "MAT2": 4, "MAT3": 9, "MAT4": 16}
 _EXTENSIONS = {"KHR_materials_emissive_strength", "KHR_materials_ior", "KHR_materials_transmission",
-               "KHR_lights_punctual"}
+               "KHR_lights_punctual", "KHR_texture_transform"}
 _IGNORED = ("extras", "name")  # free-form data and names: consumed without meaning
 
 
@@ -73,10 +80,12 @@ class _Reader:
         self.scene.source_files.append(os.path.abspath(path))
         self.objects: list[JObject] = []
         self._seen: set[int] = set()  # ids of array elements already taken
+        self._infos_read: set[int] = set()  # ids of textureInfo objects already read
         self.glb_bin: bytes | None = None
         self.buffers: dict[int, bytes] = {}
         self.material_names: dict[int, str] = {}
         self.material_emission: dict[int, object] = {}
+        self.material_alpha: dict[int, object] = {}  # cut-out of the shapes using the material
         self.texture_names: dict[tuple, str] = {}
         self.embedded_dir: str | None = None
 
@@ -241,9 +250,7 @@ class _Reader:
         normalized = a.take("normalized", False)
         a.take("min"), a.take("max")
         dt = np.dtype(_COMPONENTS[ctype])
-        if "sparse" in a:
-            a.take("sparse")
-            raise SceneError(f"accessors[{index}]: sparse accessors are not supported yet", self.loc(a, "sparse"))
+        sparse = a.take("sparse")
         if "bufferView" not in a:
             out = np.zeros((count, width), dt)  # spec: all zeros without a view
         else:
@@ -261,28 +268,78 @@ class _Reader:
             else:
                 rows = np.lib.stride_tricks.as_strided(raw, (count, elem), (stride, 1))
                 out = np.ascontiguousarray(rows).view(dt).reshape(count, width)
+        if sparse is not None:
+            out = self.sparse(sparse, out, dt, width, index, self.loc(a, "sparse"))
         if normalized and ctype in _NORMALIZE:
             out = np.maximum(out.astype(np.float64) / _NORMALIZE[ctype], -1.0)
         return out
 
+    def view_elements(self, o: JObject, dt: np.dtype, count: int, width: int, what: str) -> np.ndarray:
+        """`count` tightly packed elements at a bufferView and byteOffset."""
+        data, length, _ = self.view_bytes(o.take("bufferView"), self.loc(o, "bufferView"))
+        off = int(self.number(o, "byteOffset", 0))
+        if off + dt.itemsize * width * count > length:
+            raise SceneError(f"{what}: {count} elements do not fit in their buffer view", self.loc(o))
+        return np.frombuffer(data, dt, count * width, off).reshape(count, width)
+
+    def sparse(self, sp, base: np.ndarray, dt: np.dtype, width: int, index: int, where: SourceLoc) -> np.ndarray:
+        """spec 3.6.2.3: `count` (index, value) pairs replace elements of the
+        base data (the buffer view, or zeros)."""
+        sp = self.obj(sp, "sparse", where)
+        count = int(self.number(sp, "count", 0))
+        ind = self.obj(sp.take("indices"), "sparse.indices", self.loc(sp, "indices"))
+        vals = self.obj(sp.take("values"), "sparse.values", self.loc(sp, "values"))
+        ictype = ind.take("componentType")
+        if ictype not in (5121, 5123, 5125):
+            raise SceneError(f"accessors[{index}].sparse.indices: componentType {ictype} is not an unsigned "
+                             "integer type", self.loc(ind, "componentType"))
+        positions = self.view_elements(ind, np.dtype(_COMPONENTS[ictype]), count, 1,
+                                       f"accessors[{index}].sparse.indices").reshape(-1).astype(np.int64)
+        values = self.view_elements(vals, dt, count, width, f"accessors[{index}].sparse.values")
+        if count and (positions.max() >= len(base)):
+            raise SceneError(f"accessors[{index}].sparse: index {int(positions.max())} out of range for "
+                             f"{len(base)} elements", self.loc(sp, "indices"))
+        out = np.array(base)  # a writable copy: the base may view a buffer
+        out[positions] = values
+        return out
+
     # ------------------------------------------------------------ textures and materials
-    def texture(self, info, what: str, encoding: str, kind: str = "spectrum") -> T.TextureRef | None:
+    def texture(self, info, what: str, encoding: str, kind: str = "spectrum",
+                channel: str | None = None) -> T.TextureRef | None:
+        """A textureInfo (spec 3.9.2.2) as an image node; `channel` is the one a
+        float texture reads (metallicRoughnessTexture: G roughness, B metallic)."""
         if info is None:
             return None
+        if id(info) in self._infos_read:
+            # read again for another channel (base colour alpha): its notes are already given
+            saved, self.diags = self.diags, Diagnostics()
+            self._infos_read.discard(id(info))
+            try:
+                return self.texture(info, what, encoding, kind, channel)
+            finally:
+                self.diags = saved
+        self._infos_read.add(id(info))
         ti = self.obj(info, what, self.lines.loc(getattr(info, "pos", 0)))
         index = ti.take("index")
         texcoord = ti.take("texCoord", 0)
-        ti.take("scale"), ti.take("strength")
-        if texcoord != 0:
-            self.diags.add("approximated", f"{what}: texCoord {texcoord} read as TEXCOORD_0", self.loc(ti, "texCoord"),
-                           formats=(FORMAT,))
+        for k in ("scale", "strength"):  # normalTexture.scale, occlusionTexture.strength
+            if k in ti and self.number(ti, k, 1.0) != 1.0:
+                self.diags.add("approximated", f"{what}: {k} {ti[k]} dropped; the map is used as is",
+                               self.loc(ti, k), formats=(FORMAT,))
+        mapping = T.UVMapping()
         if "extensions" in ti:
             ext = self.obj(ti.take("extensions"), "extensions", self.loc(ti, "extensions"))
             for k in list(ext):
-                ext.take(k)
-                self.diags.add("approximated" if k == "KHR_texture_transform" else "unsupported",
-                               f"{what}: texture extension {k} dropped", self.loc(ext, k), formats=(FORMAT,))
-        key = (index, encoding, kind)
+                if k == "KHR_texture_transform":
+                    mapping, texcoord = self.uv_transform(ext.take(k), what, self.loc(ext, k), texcoord)
+                else:
+                    ext.take(k)
+                    self.diags.add("unsupported", f"{what}: texture extension {k} dropped", self.loc(ext, k),
+                                   formats=(FORMAT,))
+        if texcoord != 0:
+            self.diags.add("approximated", f"{what}: texCoord {texcoord} read as TEXCOORD_0", self.loc(ti, "texCoord"),
+                           formats=(FORMAT,))
+        key = (index, encoding, kind, channel, mapping.su, mapping.sv, mapping.du, mapping.dv)
         if key in self.texture_names:
             return T.TextureRef(self.texture_names[key])
         t = self.item("textures", index, self.loc(ti, "index"))
@@ -291,8 +348,12 @@ class _Reader:
             raise SceneError(f"textures[{index}] has no source image", self.loc(t))
         img = self.item("images", source, self.loc(t, "source"))
         filename = self.image_file(img, source)
-        tex = T.ImageTexture(name=f"texture-{index}-{encoding}" + ("" if kind == "spectrum" else f"-{kind}"),
-                             kind=kind, filename=filename, encoding=encoding)
+        name = f"texture-{index}-{encoding}" + ("" if kind == "spectrum" else f"-{kind}") \
+            + (f"-{channel}" if channel else "")
+        if mapping != T.UVMapping():
+            name += f"-uv{sum(1 for k in self.texture_names if k[:4] == key[:4])}"
+        tex = T.ImageTexture(name=name, kind=kind, filename=filename, encoding=encoding, mapping=mapping,
+                             channel=channel)
         if "sampler" in t:
             s = self.item("samplers", t.take("sampler"), self.loc(t, "sampler"))
             # spec 3.8.4: wrap 10497 repeat (default), 33071 clamp, 33648 mirrored
@@ -308,6 +369,20 @@ class _Reader:
         self.scene.textures[tex.name] = tex
         self.texture_names[key] = tex.name
         return T.TextureRef(tex.name)
+
+    def uv_transform(self, tt, what: str, where: SourceLoc, texcoord):
+        """KHR_texture_transform: uv' = T(offset) R(rotation) S(scale) uv in
+        glTF's top-left uv frame. Canonical v is 1 - v (bottom-left origin),
+        so v' = sv v + (1 - sv - offset_v) there; the model has no rotation."""
+        tt = self.obj(tt, "KHR_texture_transform", where)
+        ou, ov = self.floats(tt, "offset", 2, [0.0, 0.0])
+        su, sv = self.floats(tt, "scale", 2, [1.0, 1.0])
+        rotation = self.number(tt, "rotation", 0.0)
+        if rotation != 0.0:
+            self.diags.add("approximated", f"{what}: KHR_texture_transform rotation {rotation} dropped (the "
+                           "canonical uv transform is scale and offset)", self.loc(tt, "rotation"), formats=(FORMAT,))
+        texcoord = tt.take("texCoord", texcoord)  # overrides the textureInfo's
+        return T.UVMapping(su=su, sv=sv, du=ou, dv=1.0 - sv - ov), texcoord
 
     def image_file(self, img: JObject, index: int) -> str:
         uri = img.take("uri")
@@ -361,14 +436,16 @@ class _Reader:
             base_factor = self.floats(pbr, "baseColorFactor", 4, base_factor)
             metallic = self.number(pbr, "metallicFactor", 1.0)
             rough = self.number(pbr, "roughnessFactor", 1.0)
+            base_info = pbr.get("baseColorTexture")
             base_tex = self.texture(pbr.take("baseColorTexture"), f"material '{name}' baseColorTexture", "srgb")
             if "metallicRoughnessTexture" in pbr:
-                self.texture(pbr.take("metallicRoughnessTexture"), f"material '{name}'", "linear", "float")
-                self.diags.add("approximated", f"material '{name}': metallicRoughnessTexture (channels B and G) "
-                               "dropped; the factors are used", self.loc(pbr, "metallicRoughnessTexture"),
-                               formats=(FORMAT,))
+                # spec 3.9.2: roughness in G, metallic in B, each times its factor
+                info = pbr.take("metallicRoughnessTexture")
+                what = f"material '{name}' metallicRoughnessTexture"
+                rough = self.scaled(self.texture(info, what, "linear", "float", "green"), rough)
+                metallic = self.scaled(self.texture(info, what, "linear", "float", "blue"), metallic)
         else:
-            metallic, rough, base_tex = 1.0, 1.0, None
+            metallic, rough, base_tex, base_info = 1.0, 1.0, None, None
         colour = RGB(*base_factor[:3])
         if base_tex is not None:
             if base_factor[:3] != [1.0, 1.0, 1.0]:
@@ -380,12 +457,7 @@ class _Reader:
         else:
             p.base_color = colour
         p.metallic, p.roughness = metallic, rough  # perceptual roughness, alpha = r^2 (spec 3.9.2)
-        alpha_mode = m.take("alphaMode", "OPAQUE")
-        m.take("alphaCutoff")
-        if alpha_mode != "OPAQUE" or base_factor[3] != 1.0:
-            self.diags.add("approximated", f"material '{name}': alphaMode {alpha_mode} (alpha {base_factor[3]}) "
-                           "dropped: rendered opaque", self.loc(m, "alphaMode") if "alphaMode" in m else self.loc(m),
-                           formats=(FORMAT,))
+        self.alpha(m, name, index, base_factor[3], base_info)
         if not m.take("doubleSided", False):
             self.diags.add("approximated", f"material '{name}': single-sided in glTF (back faces culled by "
                            "rasterisers); both sides are shaded", self.loc(m), severity="note", formats=(FORMAT,))
@@ -419,6 +491,44 @@ class _Reader:
         self.scene.materials[name] = p
         self.material_names[index] = name
         return name
+
+    def scaled(self, tex: T.TextureRef, factor: float) -> T.Value:
+        if factor == 1.0:
+            return tex
+        sname = f"{tex.name}-x{factor:g}"
+        self.scene.textures.setdefault(sname, T.ScaleTexture(sname, "float", tex=tex, scale=factor))
+        return T.TextureRef(sname)
+
+    def alpha(self, m: JObject, name: str, index: int, factor: float, base_info) -> None:
+        """spec 3.9.4 alphaMode: OPAQUE ignores alpha; MASK keeps the surface
+        where alpha >= alphaCutoff (default 0.5); BLEND composites. The
+        canonical cut-out (`Shape.alpha`) is a value where 0 removes the
+        surface: MASK with a constant alpha is exact; an alpha channel is
+        used as is (renderers cut at 0 or treat it as a probability), and
+        BLEND becomes that stochastic cut-out."""
+        mode = m.take("alphaMode", "OPAQUE")
+        cutoff = self.number(m, "alphaCutoff", 0.5)
+        where = self.loc(m, "alphaMode") if "alphaMode" in m else self.loc(m)
+        if mode == "OPAQUE":
+            return
+        if mode not in ("MASK", "BLEND"):
+            raise SceneError(f"alphaMode {mode!r}: expected OPAQUE, MASK or BLEND", where)
+        if base_info is None:
+            if mode == "MASK":
+                value = 1.0 if factor >= cutoff else 0.0
+            else:
+                value = factor
+                if factor not in (0.0, 1.0):
+                    self.diags.add("approximated", f"material '{name}': alphaMode BLEND with alpha {factor:g} "
+                                   "becomes a stochastic cut-out", where, formats=(FORMAT,))
+        else:
+            value = self.scaled(self.texture(base_info, f"material '{name}' baseColorTexture alpha", "linear",
+                                             "float", "alpha"), factor)
+            self.diags.add("approximated", f"material '{name}': alphaMode {mode}"
+                           + (f" (alphaCutoff {cutoff:g})" if mode == "MASK" else "")
+                           + ": the base colour's alpha channel is the cut-out as is", where, formats=(FORMAT,))
+        if value != 1.0:
+            self.material_alpha[index] = value
 
     # ------------------------------------------------------------ nodes
     def node_matrix(self, n: JObject) -> np.ndarray:
@@ -496,6 +606,8 @@ class _Reader:
             shape = S.TriangleMesh(transform=world.copy(), material=material,
                                    name=node_name if len(prims) == 1 else f"{node_name}-{k}",
                                    mesh=S.MeshData(positions=pos, indices=tris, normals=normals, uvs=uvs))
+            if mat_index in self.material_alpha:
+                shape.alpha = self.material_alpha[mat_index]
             if mat_index in self.material_emission:
                 shape.emission = L.AreaEmission(radiance=self.material_emission[mat_index])
             self.scene.shapes.append(shape)

@@ -2,6 +2,12 @@
 pipeline) + `<name>.scn` (the scene) + meshes as PLY (uv properties named
 ``s``/``t``, the only names LuxCore reads, FORMAT-FACTS) + copied images.
 
+Before writing: Mitsuba 3 environment maps get pbrt's row placement
+(passes/envmap.py), and a Preetham sky, which pyluxcore 2.11 lacks, is baked
+into an `infinite` light (passes/sky.py); in-memory maps are written as EXR.
+LuxCore's `sun` is the Preetham sun (`sun_gain`). Every name is made safe
+for LuxCore's property syntax, unique per kind (`_Writer.id`).
+
 LuxCore opens every file name relative to the folder it is started in: the
 files written here are relative to the output folder, so run LuxCore there
 (`sceneport.verify.luxcore.render` does).
@@ -88,7 +94,7 @@ class _Writer:
             self.names[key] = safe
             if safe != name:
                 self.diags.add("approximated", f"{kind} '{name}' written as '{safe}' (LuxCore names take only "
-                               "letters, digits and '_')", None, "note", FMT)
+                               "letters, digits, '_' and '-')", None, "note", FMT)
         return self.names[key]
 
     def warn(self, code: str, message: str) -> None:
@@ -342,7 +348,10 @@ class _Writer:
         what = f"texture '{name}'"
         if isinstance(tex, T.ImageTexture):
             self.put(pre + "type", '"imagemap"')
-            self.put(pre + "file", quote(self.copy_file(tex.filename, "textures")))
+            # file type and encoding made exact for LuxCore (passes/textures.py)
+            from ...passes.textures import image_texture_for_target
+            tex = image_texture_for_target(tex, "luxcore", self.out, self.diags, self.scene.base_dir, self.copied)
+            self.put(pre + "file", quote(tex.filename))
             gamma, exact = sem.gamma_of_encoding(tex.encoding)
             if not exact:
                 self.warn("approximated", f"{what}: sRGB encoding written as LuxCore gamma 2.2")
@@ -886,10 +895,11 @@ def _is_zero(v) -> bool:
 
 def _safe(name: str) -> str:
     """A name LuxCore accepts as one property-name component and as a
-    texture reference: ASCII letters, digits and '_' ('.' splits the
-    property key, luxrays/utils/properties.cpp; measured with pyluxcore 2.11:
-    a texture named "7" is still found by name, not read as a constant)."""
-    return "".join(c if (c.isascii() and c.isalnum()) or c == "_" else "_" for c in name or "")
+    texture reference: ASCII letters, digits, '_' and '-' ('.' splits the
+    property key, luxrays/utils/properties.cpp; LuxCore's own scenes use
+    '-', e.g. the corpus cornell-glass; measured with pyluxcore 2.11: a
+    texture named "7" is still found by name, not read as a constant)."""
+    return "".join(c if (c.isascii() and c.isalnum()) or c in "_-" else "_" for c in name or "")
 
 
 def tessellate_sphere(radius: float, n_theta: int = 48, n_phi: int = 96) -> S.MeshData:

@@ -46,7 +46,7 @@ from ...scene.scene import Scene
 from ...scene.spectra import RGB, Blackbody, NamedSpectrum, SampledSpectrum, blackbody_peak_over_luminance
 from ..pbrt import transforms as X
 from ..pbrt.parser import Directive, Param, ParamSet
-from ..pbrt.scene_api import DirectiveReader, keep_rest, plain, quadric, report_unused, tri_indices
+from ..pbrt.scene_api import DirectiveReader, keep_rest, plain, quadric, report_unused, tri_indices, window
 from .syntax import LxsParser
 
 FORMAT = "luxrender"
@@ -513,8 +513,11 @@ class _Reader(DirectiveReader):
             model = "hosek-wilkie" if ltype in ("sky2", "sunsky2") else "preetham"
             up = m0[:3, :3] @ np.array([0.0, 0.0, 1.0])
             up = tuple(float(x) for x in up / (np.linalg.norm(up) or 1.0))
+            # lux lights/sky.cpp and sky2.cpp clamp the view angle at the
+            # horizon, so the sky below it repeats the horizon colour
+            # (not black, unlike Mitsuba 3's sunsky).
             self.scene.lights.append(L.SkyLight(transform=m0, scale=gain, direction=world_dir((0, 0, 1)), turbidity=turb,
-                                                up=up, model=model, params=extra))
+                                                up=up, model=model, params=extra, below_horizon="horizon"))
 
     def area_emission(self, ps: ParamSet, d: Directive) -> L.AreaEmission:
         if d.args[0] != "area":
@@ -653,11 +656,9 @@ class _Reader(DirectiveReader):
         c.shutter_close = ps.float("shutterclose", 1.0)
         c.near_clip = ps.float("hither")
         c.far_clip = ps.float("yon")
-        sw = ps.floats("screenwindow")
+        sw = window(ps, "screenwindow", "Camera")
         if sw is not None:
-            if len(sw) != 4:
-                raise SceneError("Camera: \"float screenwindow\" needs 4 values", ps.find("screenwindow").loc)
-            x0, x1, y0, y1 = (float(v) for v in sw)
+            x0, x1, y0, y1 = sw
             # A mirrored window is a mirrored camera: fold it into the transform.
             if x0 > x1:
                 cam_to_world = cam_to_world @ np.diag([-1.0, 1.0, 1.0, 1.0])

@@ -288,6 +288,10 @@ class _Writer:
         head = f'Texture "{key}" "{kind}"'
         what = f"texture \"{key}\""
         if isinstance(tex, T.ImageTexture):
+            # file type and encoding made exact for LuxRender (passes/textures.py):
+            # an sRGB 8-bit file arrives decoded to linear float
+            from ...passes.textures import image_texture_for_target
+            tex = image_texture_for_target(tex, "luxrender", self.out, self.diags, self.scene.base_dir, self.assets)
             enc = tex.encoding
             gamma = 1.0
             if enc.startswith("gamma "):
@@ -295,7 +299,7 @@ class _Writer:
             elif enc == "srgb":
                 gamma = 2.2
                 self.note("approximated", f"{what}: sRGB encoding written as gamma 2.2 (LuxRender's is a power curve)")
-            ps = [f'"string filename" ["{self.asset(tex.filename)}"]', f'"float gamma" [{fmt(gamma)}]']
+            ps = [f'"string filename" ["{tex.filename}"]', f'"float gamma" [{fmt(gamma)}]']
             if tex.scale != 1.0:
                 ps.append(f'"float gain" [{fmt(tex.scale)}]')
             if tex.invert:

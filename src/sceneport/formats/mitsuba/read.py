@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 import os
+import re
 
 import numpy as np
 
@@ -23,6 +24,7 @@ from ...scene import textures as T
 from ...scene.scene import Scene
 from ...scene.spectra import RGB, Blackbody, NamedSpectrum, SampledSpectrum, sampled_luminance
 from . import xml as X
+from .sky import SKY06_TO_CANONICAL, SUN06_TO_CANONICAL
 from .bsdfs import BsdfLowering, scaled
 from .presets import KNOWN
 
@@ -466,7 +468,8 @@ class _Reader(BsdfLowering):
             d = m[:3, :3] @ d
         d = tuple(float(x) for x in d / (np.linalg.norm(d) or 1.0))
         # 0.6: the sky is Hosek-Wilkie (src/emitters/sky.cpp), the sun Preetham's
-        # (sunmodel.h); its units against Mitsuba 3's sunsky are not measured.
+        # (sunmodel.h); its units against the canonical ones: sky.py (derived from
+        # the sources, not measured: no Mitsuba 0.6 here).
         # Mitsuba 3: both Hosek-Wilkie (sunsky.cpp).
         sun_model = "preetham" if e.v06 else "hosek-wilkie"
         model = "hosek-wilkie"
@@ -476,7 +479,14 @@ class _Reader(BsdfLowering):
             if e.has(k):
                 kept[k] = e.get(k).value
         scale = e.float("scale", 1.0) if e.v06 else 1.0  # 0.6 sun/sky/sunsky.cpp; 3 has sun_scale/sky_scale only
-        sun_scale, sky_scale = scale * e.float("sun_scale", 1.0), scale * e.float("sky_scale", 1.0)
+        if e.v06:
+            # 0.6 sunsky.cpp: sunScale and skyScale default to scale and replace it
+            # (getFloat("sunScale", scale)); sun.cpp and sky.cpp have scale only.
+            # Units: formats/mitsuba/sky.py (from the sources, not measured).
+            sun_scale = (e.float("sun_scale", scale) if e.type == "sunsky" else scale) * SUN06_TO_CANONICAL
+            sky_scale = (e.float("sky_scale", scale) if e.type == "sunsky" else scale) * SKY06_TO_CANONICAL
+        else:
+            sun_scale, sky_scale = e.float("sun_scale", 1.0), e.float("sky_scale", 1.0)
         # albedo: mitsuba3 sunsky.h 0.3, 0.6 sky.cpp 0.2
         albedo = self.value(e, "albedo", 0.3 if not e.v06 else 0.2)
         if e.type == "sun":
@@ -606,7 +616,12 @@ class _Reader(BsdfLowering):
         if full is None:
             raise SceneError(f"{s.type}: mesh file not found: '{fn}'", floc)
         self.scene.source_files.append(full)
-        face_normals = s.bool("face_normals", False)
+        # None: not given, so a Mitsuba 3 .serialized file's own flag decides
+        # (_load_mesh; mitsuba3 master serialized.cpp). Mitsuba 0.6's serialized.cpp
+        # replaces the file's flag by faceNormals (default false) after loading,
+        # and the 3.9.1 release ignores it (both read here): there it is not used.
+        face_normals = (s.bool("face_normals", False) if s.has("face_normals") or s.v06 or s.type != "serialized"
+                        else None)
         # mitsuba3 obj.cpp: flip_tex_coords defaults to true, ply.cpp to false;
         # serialized.cpp has no such option (v = 0 is the image top, as in Mitsuba's uv).
         if s.type == "obj":
@@ -627,7 +642,10 @@ class _Reader(BsdfLowering):
         # read without stores Mitsuba's v = 0 at the image top ("mitsuba-ply",
         # which a pbrt writer must not copy as it is).
         file_format = "mitsuba-ply" if kind == "ply" and not flip_tc else kind
-        return S.MeshData(loader=lambda: _load_mesh(kind, full, index, flip_tc, face_normals),
+        def report_lost(what: str) -> None:  # called when the mesh is loaded (by a writer): it is lost then
+            self.warn("dropped", f"{kind} '{fn}': {what} not kept (the canonical mesh has no vertex colours)", floc)
+
+        return S.MeshData(loader=lambda: _load_mesh(kind, full, index, flip_tc, face_normals, report_lost),
                           source_file=full, source_format=file_format)
 
     # ------------------------------------------------------------------ sensor
@@ -863,23 +881,39 @@ class _Reader(BsdfLowering):
         return sc
 
 
-def _load_mesh(kind: str, path: str, index: int, flip_tc: bool, face_normals: bool) -> dict:
-    """Arrays in canonical form: uv (0, 0) at the bottom-left."""
+_PLY_COLOUR = re.compile(r"vertex\.(red|green|blue|alpha|r|g|b|a|diffuse_\w+)$")
+
+
+def _load_mesh(kind: str, path: str, index: int, flip_tc: bool, face_normals: bool | None,
+               report_lost=None) -> dict:
+    """Arrays in canonical form: uv (0, 0) at the bottom-left. Vertex colours
+    of the file (the mesh readers name them in ``info["unused"]``) are
+    passed to `report_lost`: the canonical mesh does not hold them."""
+    info: dict = {}
     if kind == "obj":
         from ...assets.obj import read_obj
-        arrays = read_obj(path)  # uvs as the file stores them: OBJ's v is up, already canonical
+        arrays = read_obj(path, info=info)  # uvs as the file stores them: OBJ's v is up, already canonical
+        colours = [k for k in info.get("unused", {}) if "colour" in k or "color" in k]
         # Mitsuba flips OBJ v on load by default (so the image top is v = 1, as
         # canonical); without the flip the file's v is Mitsuba's top-down v.
         flip_to_canonical = not flip_tc
     elif kind == "ply":
         from ...assets.ply import read_ply
-        arrays = read_ply(path)  # uvs as stored
+        arrays = read_ply(path, info=info)  # uvs as stored
+        colours = [k for k in info.get("unused", []) if _PLY_COLOUR.match(k)]
         # Mitsuba's v = 0 is the image top: stored v is top-down unless flipped on load.
         flip_to_canonical = not flip_tc
     else:
         from ...assets.serialized import read_serialized
-        arrays = read_serialized(path, shape_index=index)  # uvs already canonical (v up)
+        arrays = read_serialized(path, shape_index=index, info=info)  # uvs already canonical (v up)
+        colours = ["vertex colours"] if "colors" in info.get("unused", []) else []
         flip_to_canonical = False
+        # mitsuba3 serialized.cpp: the file's own FaceNormals flag makes the mesh
+        # flat "when the scene description does not specify face_normals"
+        if face_normals is None:
+            face_normals = bool(arrays.get("face_normals"))
+    if colours and report_lost is not None:
+        report_lost(", ".join(colours))
     arrays = dict(arrays)
     uv = arrays.get("uvs")
     if uv is not None and flip_to_canonical:

@@ -21,6 +21,7 @@ Conventions applied here (see FORMAT-FACTS.md):
 
 from __future__ import annotations
 
+import copy
 import math
 import os
 from xml.sax.saxutils import escape, quoteattr
@@ -38,6 +39,7 @@ from ...scene.scene import Scene
 from ...scene.spectra import (RGB, Blackbody, NamedSpectrum, SampledSpectrum, blackbody_peak_over_luminance,
                                blackbody_rgb, sampled_luminance)
 from ..pbrt.spectra_data import GLASS_ETA, METAL_RGB
+from .sky import SKY06_TO_CANONICAL, SUN06_TO_CANONICAL
 
 # Mitsuba light space -> canonical (pbrt) light space for environment maps
 # (FORMAT-FACTS "Environment maps": p = (-m.z, m.x, m.y)); Mitsuba to_world = T . A.
@@ -299,6 +301,9 @@ class _Writer:
             el.add(self.value("alpha", au, float_only=True))
         elif anisotropic_ok:
             el.add(self.value("alpha_u", au, float_only=True), self.value("alpha_v", av, float_only=True))
+        elif isinstance(au, T.TextureRef) or isinstance(av, T.TextureRef):
+            self.note("approximated", f"{what}: anisotropic roughness textures: the u texture is used for both")
+            el.add(self.value("alpha", au, float_only=True))
         else:
             mean = 0.5 * (au + av)
             self.note("approximated", f"{what}: anisotropic roughness ({fmt(au)}, {fmt(av)}) averaged to {fmt(mean)}")
@@ -581,7 +586,10 @@ class _Writer:
         what = f"texture '{t.name}'"
         if isinstance(t, T.ImageTexture):
             el = self.plugin("texture", "bitmap", self.uid("texture", t.name))
-            el.add(self.prop("string", "filename", self.asset(t.filename)))
+            # file type and encoding made exact for this target (passes/textures.py)
+            from ...passes.textures import image_texture_for_target
+            t = image_texture_for_target(t, self.version, self.out, self.diags, self.scene.base_dir, self.asset_files)
+            el.add(self.prop("string", "filename", t.filename))
             ext = os.path.splitext(t.filename)[1].lower()
             eight_bit = ext in (".png", ".jpg", ".jpeg", ".tga", ".bmp")
             if t.encoding == "linear" and eight_bit:
@@ -667,6 +675,9 @@ class _Writer:
         baked = T.ImageTexture(t.name, t.kind, filename=rel, encoding="linear", mapping=img_tex.mapping,
                                filter=img_tex.filter, wrap=img_tex.wrap)
         self.asset_files[rel] = rel
+        # already written inside the output folder: image_texture_for_target
+        # (passes/textures.py) must not look for it next to the input
+        self.asset_files[("image-texture", rel, "linear")] = (rel, "linear")
         return self.texture(baked)
 
     def uv_transform(self, el: El, m: T.UVMapping, what: str, checker: bool) -> None:
@@ -922,29 +933,112 @@ class _Writer:
             if scale != 1.0:
                 el.add(self.prop("float", "scale", scale))
             return el.add(self.transform("to_world", m @ ENV_A))
+        if isinstance(light, _SunSky):
+            return self.sunsky(light.sun, light.sky) if self.v3 else self.sunsky06(light.sun, light.sky)
         if isinstance(light, (L.SunLight, L.SkyLight)):
             if not self.v3:
-                el = self.plugin("emitter", "sun" if isinstance(light, L.SunLight) else "sky")
-                el.add(El("vector", {"name": "sunDirection", **dict(zip("xyz", map(fmt, light.direction)))}),
-                       self.prop("float", "turbidity", light.turbidity))
-                if scale != 1.0:
-                    el.add(self.prop("float", "scale", scale))
-                if light.model != "preetham":
-                    self.note("approximated", f"{light.model} sun/sky written as Mitsuba 0.6's Preetham model")
-                return el
-            el = self.plugin("emitter", "sunsky")
-            el.add(El("vector", {"name": "sun_direction", **dict(zip("xyz", map(fmt, light.direction)))}),
-                   self.prop("float", "turbidity", light.turbidity))
+                return self.sunsky06(light, None) if isinstance(light, L.SunLight) else self.sunsky06(None, light)
             if isinstance(light, L.SunLight):
-                el.add(self.prop("float", "sky_scale", 0.0), self.prop("float", "sun_scale", scale))
-            else:
-                el.add(self.prop("float", "sun_scale", 0.0), self.prop("float", "sky_scale", scale))
-            self.note("approximated", f"{type(light).__name__} written as Mitsuba 3 sunsky (Hosek-Wilkie) with the "
-                      "other part off")
-            return el
+                return self.sunsky(light, None)
+            return self.sunsky(None, light)
         kind = light.type if isinstance(light, L.UnknownLight) else type(light).__name__
         self.note("dropped", f"light '{kind}' has no {self.version} emitter; not written")
         return None
+
+    def sunsky(self, sun: L.SunLight | None, sky: L.SkyLight | None) -> El:
+        """One Mitsuba 3 ``sunsky`` for a Hosek-Wilkie sun and/or sky (the
+        canonical units are sunsky's, assets/sky.py; `_one_environment`
+        pairs a sun and a sky of the same direction and turbidity).
+        mitsuba3 include/mitsuba/render/sunsky.h: sun_scale and sky_scale
+        default 1, turbidity 3, albedo a texture defaulting to 0.3;
+        sun_direction is in world space (m_to_world.inverse() * sun_dir),
+        the sky's up is +z of to_world."""
+        first = sun or sky
+        el = self.plugin("emitter", "sunsky")
+        el.add(El("vector", {"name": "sun_direction", **dict(zip("xyz", map(fmt, first.direction)))}),
+               self.prop("float", "turbidity", first.turbidity))
+        el.add(self.prop("float", "sun_scale", sun.scale * self.exposure if sun else 0.0),
+               self.prop("float", "sky_scale", sky.scale * self.exposure if sky else 0.0))
+        # albedo matters to the sky only (sunsky.cpp: the sun's irradiance
+        # table depends on turbidity and elevation alone)
+        if sky is not None:
+            el.add(self.value("albedo", sky.albedo))
+            if sky.below_horizon != "black":
+                self.note("approximated", f"the sky below the horizon ('{sky.below_horizon}') is written as "
+                          "Mitsuba 3's black lower hemisphere")
+        if sun is not None and sun.size != 1.0:
+            self.note("approximated", f"sun size {fmt(sun.size)}: Mitsuba 3's sunsky disk keeps its default "
+                      "aperture (its irradiance does not depend on it, sunsky.h get_area_ratio)", "note")
+        self.sky_options(el, sun, sky, {"sun_aperture": "float", "complex_sun": "boolean"})
+        up = np.asarray(first.up, dtype=np.float64)
+        if not np.allclose(up / np.linalg.norm(up), (0.0, 0.0, 1.0), atol=1e-9):
+            from ...assets.sky import sky_frame  # any rotation taking +z to up: the sky is symmetric about up
+            el.add(self.transform("to_world", sky_frame(up)))
+        if sun is None or sky is None:
+            self.note("approximated", f"{'sun' if sky is None else 'sky'} alone written as a Mitsuba 3 sunsky with "
+                      f"{'sky_scale' if sky is None else 'sun_scale'} 0", "note")
+        return el
+
+    def sky_options(self, el: El, sun, sky, known: dict) -> None:
+        """The Mitsuba options a reader kept in `params` (read.py `sky`) that
+        this plugin takes; the others are reported, not lost silently."""
+        params = {**(sun.params if sun else {}), **(sky.params if sky else {})}
+        for key in sorted(params):
+            value = params[key]
+            tag = known.get(key)
+            if tag is None:
+                self.note("dropped", f"sun/sky option '{key}' has no {self.version} {el.attrs['type']} equivalent")
+                continue
+            el.add(self.prop(tag, key, value))
+
+    def sunsky06(self, sun: L.SunLight | None, sky: L.SkyLight | None) -> El:
+        """Mitsuba 0.6: ``sunsky`` for a sun and a sky together (0.6 takes one
+        environment emitter, and its ``sun`` with a disk is one: sun.cpp
+        builds an envmap), else ``sun`` or ``sky``. 0.6's sky is Hosek-Wilkie
+        (sky.cpp), its sun Preetham's (sunsky/sunmodel.h); units: sky.py.
+        Frames: the 0.6 sky's up is +y of toWorld (sky.cpp); ``sunDirection``
+        is in emitter space for sun and sky, in world space for sunsky
+        (sunsky.cpp passes trafo.inverse() of it to its sky)."""
+        first = sun or sky
+        el = self.plugin("emitter", "sunsky" if sun and sky else ("sun" if sun else "sky"))
+        up = np.asarray(first.up, dtype=np.float64)
+        up = up / np.linalg.norm(up)
+        to_world = np.eye(4)
+        if not np.allclose(up, (0.0, 1.0, 0.0), atol=1e-9):
+            from ...assets.sky import sky_frame
+            y_to_z = np.array([[1, 0, 0, 0], [0, 0, -1, 0], [0, 1, 0, 0], [0, 0, 0, 1]], dtype=np.float64)
+            to_world = sky_frame(up) @ y_to_z
+        d = np.asarray(first.direction, dtype=np.float64)
+        if el.attrs["type"] != "sunsky":
+            d = to_world[:3, :3].T @ d
+        el.add(El("vector", {"name": self.name("sun_direction"), **dict(zip("xyz", map(fmt, d)))}),
+               self.prop("float", "turbidity", first.turbidity))
+        sun_scale = sun.scale * self.exposure / SUN06_TO_CANONICAL if sun else 0.0
+        sky_scale = sky.scale * self.exposure / SKY06_TO_CANONICAL if sky else 0.0
+        if sun and sky:
+            el.add(self.prop("float", "sun_scale", sun_scale), self.prop("float", "sky_scale", sky_scale))
+        else:
+            el.add(self.prop("float", "scale", sun_scale if sun else sky_scale))
+        if sky is not None:
+            el.add(self.value("albedo", sky.albedo))
+            if sky.model != "hosek-wilkie":
+                self.note("approximated", f"{sky.model} sky written as Mitsuba 0.6's Hosek-Wilkie sky")
+            if sky.below_horizon != "black":
+                self.note("approximated", f"the sky below the horizon ('{sky.below_horizon}') is written as "
+                          "Mitsuba 0.6's black lower hemisphere")
+        if sun is not None and sun.model != "preetham":
+            self.note("approximated", f"{sun.model} sun written as Mitsuba 0.6's Preetham sun")
+        # 0.6 sun.cpp: resolution, sunRadiusScale, stretch; sky.cpp: resolution,
+        # stretch, extend; sunsky.cpp reads all of them (its sky gets its props)
+        known = {"resolution": "integer", "stretch": "float"}
+        if sun is not None:
+            known["sun_radius_scale"] = "float"
+        if sky is not None:
+            known["extend"] = "boolean"
+        self.sky_options(el, sun, sky, known)
+        if not np.allclose(to_world, np.eye(4)):
+            el.add(self.transform("to_world", to_world))
+        return el
 
     def envmap(self, light: L.EnvironmentLight) -> str:
         from ...assets import envmap as EM
@@ -1452,7 +1546,99 @@ def write(scene: Scene, out: Output, version: str, diagnostics: Diagnostics, mai
         # (an envmap and a directional light; passes/sky.py), Hosek-Wilkie stays sunsky.
         from ...passes.sky import bake_sky_lights
         scene = bake_sky_lights(scene, diagnostics, target=version, models=("preetham",))
+    scene = _one_environment(scene, diagnostics, version)
     w = _Writer(scene, out, version, diagnostics, main_name)
     text = w.run()
     out.write_text(main_name, text)
     return main_name
+
+
+class _SunSky(L.Light):
+    """A Hosek-Wilkie sun and sky written as one Mitsuba 3 ``sunsky``."""
+
+    def __init__(self, sun: L.SunLight, sky: L.SkyLight):
+        super().__init__(name=sky.name or sun.name)
+        self.sun, self.sky = sun, sky
+
+
+def _same_sky(sun: L.SunLight, sky: L.SkyLight, v3: bool) -> bool:
+    return ((sun.model == sky.model == "hosek-wilkie" or not v3) and abs(sun.turbidity - sky.turbidity) < 1e-9
+            and float(np.dot(_unit(sun.direction), _unit(sky.direction))) > 1 - 1e-9
+            and float(np.dot(_unit(sun.up), _unit(sky.up))) > 1 - 1e-9)
+
+
+def _unit(v) -> np.ndarray:
+    a = np.asarray(v, dtype=np.float64)
+    return a / (np.linalg.norm(a) or 1.0)
+
+
+def _index(items: list, item) -> int:
+    """The position of `item` itself (lights hold numpy arrays: == is not usable)."""
+    return next(i for i, x in enumerate(items) if x is item)
+
+
+def _one_environment(scene: Scene, diagnostics: Diagnostics, version: str) -> Scene:
+    """Mitsuba takes one environment emitter per scene (mitsuba3
+    src/render/scene.cpp: "Only one environment emitter can be specified per
+    scene"; mitsuba 0.6 src/librender/scene.cpp: "The scene may only contain
+    one environment emitter"): envmap, constant, sun, sky and sunsky are all
+    environments. A sun and a sky of the same direction, turbidity and up
+    become one sunsky (Mitsuba 3: both Hosek-Wilkie; 0.6: any, written as its
+    Preetham sun and Hosek-Wilkie sky);
+    constant environments are summed (exact); of what remains one is kept,
+    the first in the order sunsky, image map, constant (the one that carries
+    the scene's directional light; a ranking, not a measured power), and
+    the others are reported dropped."""
+    formats = (scene.source_format, version)
+    v3 = version == "mitsuba-3"
+    lights = list(scene.lights)
+    suns = [x for x in lights if isinstance(x, L.SunLight) and (x.model == "hosek-wilkie" or not v3)]
+    skies = [x for x in lights if isinstance(x, L.SkyLight) and (x.model == "hosek-wilkie" or not v3)]
+    for sun in suns:
+        sky = next((k for k in skies if _same_sky(sun, k, v3)), None)
+        if sky is not None:
+            skies.remove(sky)
+            lights[_index(lights, sun)] = _SunSky(sun, sky)
+            del lights[_index(lights, sky)]
+
+    def is_env(x):
+        return isinstance(x, (_SunSky, L.SunLight, L.SkyLight, L.EnvironmentLight))
+
+    envs = [x for x in lights if is_env(x)]
+    if len(envs) <= 1:
+        if len(lights) == len(scene.lights) and all(a is b for a, b in zip(lights, scene.lights)):
+            return scene
+        out = copy.copy(scene)
+        out.lights = lights
+        return out
+    constants = [x for x in envs if isinstance(x, L.EnvironmentLight) and not x.filename and x.image is None
+                 and x.illuminance is None and x.power is None and isinstance(x.radiance, (int, float, RGB))]
+    if len(constants) > 1:  # radiances add exactly
+        total = RGB(0.0, 0.0, 0.0)
+        for c in constants:
+            r = c.radiance if isinstance(c.radiance, RGB) else RGB(c.radiance, c.radiance, c.radiance)
+            total = RGB(total.r + r.r * c.scale, total.g + r.g * c.scale, total.b + r.b * c.scale)
+        merged = copy.copy(constants[0])
+        merged.radiance, merged.scale = total, 1.0
+        lights[_index(lights, constants[0])] = merged
+        for c in constants[1:]:
+            del lights[_index(lights, c)]
+        diagnostics.add("approximated", f"{len(constants)} constant environments summed into one (exact): "
+                        "Mitsuba takes one environment emitter", severity="note", formats=formats)
+        envs = [x for x in lights if is_env(x)]
+
+    def rank(x):
+        if isinstance(x, (_SunSky, L.SunLight, L.SkyLight)):
+            return 0
+        return 1 if (x.filename or x.image is not None) else 2
+    keep = min(envs, key=rank)  # min keeps the first of equal rank
+    for x in envs:
+        if x is not keep:
+            del lights[_index(lights, x)]
+            what = type(x.sky).__name__ + "+sun" if isinstance(x, _SunSky) else type(x).__name__
+            diagnostics.add("dropped", f"environment light '{x.name or what}' ({what}) not written: Mitsuba takes "
+                            f"one environment emitter per scene and '{keep.name or type(keep).__name__}' is kept",
+                            formats=formats)
+    out = copy.copy(scene)
+    out.lights = lights
+    return out

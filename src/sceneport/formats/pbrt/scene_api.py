@@ -263,14 +263,14 @@ def quadric(stype: str, ps: ParamSet, common: dict) -> S.Shape | None:
     return None
 
 
-def window(ps: ParamSet, name: str, directive: str, loc) -> tuple | None:
+def window(ps: ParamSet, name: str, directive: str, loc: SourceLoc | None = None) -> tuple | None:
     """A "float <name>" of 4 values (screenwindow, cropwindow), or None;
-    another count is an error at `loc`."""
+    another count is an error at `loc` (None: at the parameter)."""
     values = ps.floats(name)
     if values is None:
         return None
     if len(values) != 4:
-        raise SceneError(f"{directive}: \"float {name}\" needs 4 values", loc)
+        raise SceneError(f"{directive}: \"float {name}\" needs 4 values", loc or ps.find(name).loc)
     return tuple(float(x) for x in values)
 
 

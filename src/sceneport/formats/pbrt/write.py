@@ -373,7 +373,11 @@ class _Writer:
             ps += self._mapping(mapping)
         if isinstance(t, T.ImageTexture):
             cls = "imagemap"
-            ps.insert(0, f'"string filename" "{self.asset(t.filename)}"')
+            # file type and encoding made exact for this target (passes/textures.py)
+            from ...passes.textures import image_texture_for_target
+            t = image_texture_for_target(t, self.image_target, self.out, self.diags, self.scene.base_dir,
+                                         self.asset_files)
+            ps.insert(0, f'"string filename" "{t.filename}"')
             if self.v4:
                 enc = {"srgb": "sRGB", "linear": "linear"}.get(t.encoding, t.encoding)
                 ps.append(f'"string encoding" "{enc}"')

@@ -96,7 +96,11 @@ class _Writer:
                           "have none)")
             if t.invert:
                 self.note("dropped", f"{what}: texture '{name}': invert dropped")
-            d = {"type": "bitmap", "file": self.asset(t.filename),
+            # file type and encoding made exact for Tungsten (passes/textures.py)
+            from ...passes.textures import image_texture_for_target
+            t = image_texture_for_target(t, "tungsten", self.out, self.diags, self.scene.base_dir, self.copied)
+            # named relative to the scene file, which may sit in a subfolder
+            d = {"type": "bitmap", "file": os.path.relpath(t.filename, self.asset_dir or ".").replace(os.sep, "/"),
                  "gamma_correct": t.encoding == "srgb", "interpolate": t.filter != "point",
                  "clamp": t.wrap == "clamp"}
             if t.encoding.startswith("gamma"):
