@@ -92,6 +92,15 @@ LUXCORE_TO_MITSUBA_GAPS = {
     # yet (path depth counting of volume events is a suspect).
     "luxcore/media__media": "0.95x noise but Mitsuba 21% brighter (mean 0.144 vs 0.118) once both scatter "
                             "multiply; the rest is not understood yet",
+    # The mix amount is the alpha channel of rgba.png (channel "alpha"), now
+    # written for Mitsuba as a grey linear file of that channel. Measured
+    # (48 px, 16 spp, mean luminance): LuxCore 0.1545; Mitsuba with the alpha
+    # 0.167, with amount 1 everywhere 0.158, with 1 - alpha 0.165, with the
+    # colour's mean 0.160. Premultiplying the colour by alpha changes nothing.
+    # How LuxCore reads that channel is not found yet.
+    "luxcore/simple-mat__simple-mat": "mix amount from the image's alpha channel: Mitsuba 8% brighter than "
+                                      "LuxCore (0.167 vs 0.1545 mean luminance); LuxCore's reading of the "
+                                      "alpha channel is not understood yet",
 }
 
 

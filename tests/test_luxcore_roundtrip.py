@@ -40,6 +40,8 @@ EXPLAINED = [
     (r"lights\[\d+\]\.transform", r"rotation about"),
     (r"materials\['[^']+'\]\.one_sided", r"one-sided material"),
     (r"\.encoding", r"gamma 2.2"),
+    # an 8-bit sRGB image, which LuxCore cannot declare, is decoded to a linear float file
+    (r"textures\['[^']+'\]\.(filename|encoding)", r"converted to linear float"),
 ]
 
 

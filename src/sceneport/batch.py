@@ -93,15 +93,16 @@ class Row:
     counts: dict = field(default_factory=dict)
 
 
-def _output_folder(input_path: str, roots: list[str], outdir: str, target: str) -> str:
-    """outdir/<input relative to its root, extension dropped>/<target>."""
-    ap = os.path.abspath(input_path)
-    rel = os.path.basename(ap)
-    for r in roots:
-        ar = os.path.abspath(r)
-        if os.path.isdir(ar) and ap.startswith(ar + os.sep):
-            rel = os.path.relpath(ap, ar)
-            break
+def common_base(scenes: list[str]) -> str:
+    """The folder all `scenes` are in (their deepest common folder)."""
+    dirs = [os.path.dirname(os.path.abspath(p)) for p in scenes]
+    return os.path.commonpath(dirs) if dirs else "."
+
+
+def _output_folder(input_path: str, base: str, outdir: str, target: str) -> str:
+    """outdir/<input relative to `base`, extension dropped>/<target>: unique
+    for every scene of a batch, and readable."""
+    rel = os.path.relpath(os.path.abspath(input_path), base)
     stem = rel[: -len(".pbrt.gz")] if rel.endswith(".pbrt.gz") else os.path.splitext(rel)[0]
     return os.path.join(outdir, stem, target)
 
@@ -127,7 +128,8 @@ def convert_many(paths: list[str], targets: list[str], outdir: str, *, jobs: int
     """Convert every scene found in `paths` to every target, in `jobs`
     processes; write `outdir/summary.json` and `outdir/summary.csv`."""
     scenes = find_scenes(paths)
-    tasks = [(s, t, _output_folder(s, paths, outdir, t)) for s in scenes for t in targets]
+    base = common_base(scenes)
+    tasks = [(s, t, _output_folder(s, base, outdir, t)) for s in scenes for t in targets]
     rows: list[Row] = []
     bar = _progress(len(tasks), progress)
     jobs = jobs or os.cpu_count() or 1

@@ -255,12 +255,61 @@ def image_texture_for_target(tex, target: str, out: Output, diagnostics: Diagnos
     what the writer must declare. `converted` (kept by the writer) makes a
     file used by several textures convert once."""
     import dataclasses
+    if tex.channel is not None and target != "luxcore":
+        return _channel_texture(tex, target, out, diagnostics, base_dir, converted)
     key = ("image-texture", tex.filename, tex.encoding)
     if key not in converted:
         converted[key] = texture_for_target(tex.filename, tex.encoding, target, out, diagnostics, base_dir,
                                             converted)
     rel, encoding = converted[key]
     return dataclasses.replace(tex, filename=rel.replace(os.sep, "/"), encoding=encoding)
+
+
+# A float texture that reads one channel of an image (LuxCore `channel`, glTF's
+# metallic-roughness G and B, a base colour's alpha). Only LuxCore can say so;
+# for the other targets that channel is written as a grey linear float file.
+_CHANNEL_INDEX = {"red": 0, "r": 0, "green": 1, "g": 1, "blue": 2, "b": 2, "alpha": 3, "a": 3}
+
+
+def _channel_texture(tex, target: str, out: Output, diagnostics: Diagnostics, base_dir: str, converted: dict):
+    import dataclasses
+    key = ("image-channel", tex.filename, tex.encoding, tex.channel)
+    if key not in converted:
+        src = tex.filename if os.path.isabs(tex.filename) else os.path.join(base_dir, tex.filename)
+        index = _CHANNEL_INDEX.get(tex.channel.lower())
+        if tex.channel.lower() not in ("mean", "colored_mean") and index is None:
+            raise SceneError(f"texture '{tex.filename}': unknown channel '{tex.channel}'")
+        pixels = _read_with_alpha(src)
+        colour = pixels[..., :3]
+        if os.path.splitext(src)[1].lower() in EIGHT_BIT_EXTS:
+            colour = decode(colour, tex.encoding)  # alpha is stored linear (PNG spec 12.4)
+        if index == 3:
+            grey = pixels[..., 3] if pixels.shape[-1] > 3 else np.ones(pixels.shape[:2])
+        elif index is not None:
+            grey = colour[..., index]
+        else:
+            grey = colour.mean(axis=-1)
+        rel = out.unique(f"textures/{_stem(tex.filename)}-{tex.channel.lower()}{FLOAT_EXT.get(target, '.exr')}")
+        write_image(out.path(rel), np.repeat(np.asarray(grey, np.float32)[..., None], 3, axis=-1))
+        diagnostics.add("asset", f"texture '{tex.filename}': its {tex.channel} channel written as {rel} "
+                        f"({target} cannot select a channel)", severity="note", formats=("", target))
+        converted[key] = rel
+    return dataclasses.replace(tex, filename=converted[key].replace(os.sep, "/"), encoding="linear", channel=None)
+
+
+def _read_with_alpha(path: str) -> np.ndarray:
+    """(h, w, 3 or 4) float: 8-bit files through PIL keep their alpha (/ 255);
+    float files as `read_image` reads them (no alpha)."""
+    if os.path.splitext(path)[1].lower() in EIGHT_BIT_EXTS:
+        from PIL import Image
+        try:
+            with Image.open(path) as im:
+                mode = "RGBA" if "A" in im.getbands() else "RGB"
+                a = np.asarray(im.convert(mode))
+        except OSError as e:
+            raise SceneError(f"cannot read image '{path}': {e}") from None
+        return a.astype(np.float64) / (65535.0 if a.dtype == np.uint16 else 255.0)
+    return np.asarray(read_image(path), np.float64)
 
 
 # ------------------------------------------------------------ environment maps

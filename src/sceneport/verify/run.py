@@ -114,6 +114,10 @@ RENDERERS: dict[str, Renderer] = {
 }
 
 
+AGREE_NOISE_FACTOR = 2.0
+AGREE_MEAN_RATIO = 0.05
+
+
 @dataclass
 class Render:
     """One render: `status` is ok, no-renderer, convert-failed or render-failed."""
@@ -253,6 +257,10 @@ def verify(source: str, targets: list[str], outdir: str, *, width: int = 64, spp
             if baseline is ref and ref.metrics:
                 r.metrics["noise_mae"] = ref.metrics["mae"]
                 r.metrics["noise_relmse"] = ref.metrics["relmse"]
+                # At noise level: within twice the source's own seed-to-seed
+                # difference (+ 8-bit rounding), and mean brightness within 5%.
+                r.metrics["agrees"] = bool(r.metrics["mae"] <= AGREE_NOISE_FACTOR * ref.metrics["mae"] + 1e-3
+                                           and all(abs(x - 1) <= AGREE_MEAN_RATIO for x in r.metrics["mean_ratio"]))
 
     v = Verification(source, fmt, width, spp, ref, results)
     from .sheet import side_by_side
@@ -275,17 +283,19 @@ def verify_many(paths: list[str], targets: list[str], outdir: str, *, width: int
     one after the other (each render already uses every core); writes
     `outdir/index.md`, a page with every picture and number. A scene that
     cannot be read is listed with its error."""
-    from ..batch import _output_folder, find_scenes
+    from ..batch import _output_folder, common_base, find_scenes
     results: list = []
-    for i, scene in enumerate(find_scenes(paths)):
+    scenes = find_scenes(paths)
+    base = common_base(scenes)
+    for i, scene in enumerate(scenes):
         if progress:
             progress(i, scene)
-        folder = os.path.dirname(_output_folder(scene, paths, outdir, "x"))
+        folder = os.path.dirname(_output_folder(scene, base, outdir, "x"))
         try:
             results.append(verify(scene, [t for t in targets], folder, width=width, spp=spp, force=force))
         except SceneError as e:
             results.append((scene, str(e)))
-    write_page(results, outdir)
+    write_page(results, outdir, base)
     return results
 
 
@@ -293,34 +303,38 @@ def _fmt(x, spec=".4f") -> str:
     return "-" if x is None else format(x, spec)
 
 
-def write_page(results: list, outdir: str) -> str:
+def write_page(results: list, outdir: str, base: str | None = None) -> str:
     """A Markdown page: per scene, the side-by-side picture and a table of
     targets with status, times and differences."""
     lines = ["# sceneport verify", "",
              "Each row: the scene converted to the target and rendered by the target's renderer, "
              "compared with the source rendered by its own (same size and samples per pixel, linear "
              "images). mae: mean absolute difference; relmse: relative squared error; ratio: mean "
-             "brightness over the reference's, per channel; FLIP: mean HDR-FLIP.", ""]
+             "brightness over the reference's, per channel; FLIP: mean HDR-FLIP; at noise level: mae within "
+             f"{AGREE_NOISE_FACTOR:g}x the source's own seed-to-seed mae (+0.001) and every channel's mean within "
+             f"{AGREE_MEAN_RATIO:.0%}.", ""]
+    name = (lambda p: os.path.relpath(p, base)) if base else (lambda p: p)
     for v in results:
         if isinstance(v, tuple):
-            lines += [f"## {v[0]}", "", f"not read: `{v[1]}`", ""]
+            lines += [f"## {name(v[0])}", "", f"not read: `{v[1]}`", ""]
             continue
         rel = lambda p: os.path.relpath(p, outdir) if p else ""
-        lines += [f"## {v.source}", "", f"source format {v.source_format}; reference: {v.reference.label} "
+        lines += [f"## {name(v.source)}", "", f"source format {v.source_format}; reference: {v.reference.label} "
                   f"{v.reference.status} {v.reference.message}".rstrip(), "",
                   f"![{os.path.basename(v.source)}]({rel(v.sheet)})", ""]
         if v.reference.metrics:
             lines += [f"noise (the source rendered with two seeds): mae {v.reference.metrics['mae']:.4f}, "
                       f"relmse {v.reference.metrics['relmse']:.4f}", ""]
-        lines += ["| target | status | convert s | render s | mae | relmse | ratio (r,g,b) | FLIP | diagnostics |",
-                  "|---|---|---|---|---|---|---|---|---|"]
+        lines += ["| target | status | convert s | render s | mae | relmse | ratio (r,g,b) | FLIP | at noise level | diagnostics |",
+                  "|---|---|---|---|---|---|---|---|---|---|"]
         for t in v.targets:
             m = t.metrics or {}
             ratio = ", ".join(f"{x:.3f}" for x in m["mean_ratio"]) if m else "-"
             diags = ", ".join(f"{n} {c}" for c, n in sorted(t.diagnostics.items())) or "-"
             status = t.status if t.status == "ok" else f"{t.status}: {t.message.splitlines()[0][:80] if t.message else ''}"
             lines.append(f"| {t.label} | {status} | {_fmt(t.convert_seconds, '.2f')} | {_fmt(t.seconds, '.2f')} | "
-                         f"{_fmt(m.get('mae'))} | {_fmt(m.get('relmse'))} | {ratio} | {_fmt(m.get('flip'))} | {diags} |")
+                         f"{_fmt(m.get('mae'))} | {_fmt(m.get('relmse'))} | {ratio} | {_fmt(m.get('flip'))} | "
+                         f"{ {True: 'yes', False: 'no', None: '-'}[m.get('agrees')] } | {diags} |")
         lines.append("")
     path = os.path.join(outdir, "index.md")
     os.makedirs(outdir, exist_ok=True)

@@ -71,6 +71,7 @@ class _Writer:
         self.written_textures: set[str] = set()
         self.material_variants: dict[tuple, str] = {}
         self.mesh_files: dict[int, str] = {}
+        self.meshes_seen: dict[int, object] = {}
         # (kind, source name) -> the name written (`_safe`, unique per kind); the
         # scene's own names are registered first, in sorted order, so that they
         # keep the plain form and the result does not depend on the writing order
@@ -639,6 +640,7 @@ class _Writer:
 
     def ply_for(self, shape: S.Shape, mesh: S.MeshData, label: str) -> str:
         key = (id(mesh), shape.reverse_orientation)
+        self.meshes_seen.setdefault(id(mesh), mesh)  # alive while keyed by id: ids are reused
         if key in self.mesh_files:
             return self.mesh_files[key]
         mesh.load()

@@ -50,6 +50,7 @@ class _Writer:
         self.lines: list[str] = []
         self.assets: dict[str, str] = {}
         self.mesh_files: dict[int, str] = {}
+        self.meshes_seen: dict[int, object] = {}
         self.mesh_count = 0
         self.noted: set[str] = set()
         self.extra_textures = 0
@@ -731,6 +732,7 @@ class _Writer:
 
     def mesh_shape(self, mesh: S.MeshData):
         key = id(mesh)
+        self.meshes_seen.setdefault(id(mesh), mesh)  # alive while keyed by id: ids are reused
         if key in self.mesh_files:
             return "plymesh", [f'"string filename" ["{self.mesh_files[key]}"]']
         # A mesh read from a PLY file is copied as it is (passes that change a

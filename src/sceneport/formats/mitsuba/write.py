@@ -122,6 +122,7 @@ class _Writer:
         self.main_name = main_name
         self.asset_files: dict[str, str] = {}
         self.mesh_files: dict[int, str] = {}
+        self.meshes_seen: dict[int, object] = {}
         self.mesh_count = 0
         self.from_mitsuba = scene.source_format in ("mitsuba-0.6", "mitsuba-3")
         # Film exposure has no Mitsuba equivalent (but 0.6's ldrfilm
@@ -726,6 +727,7 @@ class _Writer:
 
     def mesh_file(self, mesh: S.MeshData) -> str:
         key = id(mesh)
+        self.meshes_seen.setdefault(id(mesh), mesh)  # alive while keyed by id: ids are reused
         if key in self.mesh_files:
             return self.mesh_files[key]
         if mesh.source_file and mesh.source_format in ("ply", "mitsuba-ply") and not mesh.loaded \

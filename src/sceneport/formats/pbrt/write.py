@@ -70,6 +70,7 @@ class _Writer:
         self.lines: list[str] = []
         self.main_name = main_name
         self.mesh_files: dict[int, str] = {}
+        self.meshes_seen: dict[int, object] = {}
         self.asset_files: dict[str, str] = {}
         self.same_family = scene.source_format in ("pbrt-v3", "pbrt-v4")
         self.same_version = scene.source_format == version
@@ -483,6 +484,7 @@ class _Writer:
 
     def mesh_params(self, mesh: S.MeshData) -> list[str]:
         key = id(mesh)
+        self.meshes_seen.setdefault(id(mesh), mesh)  # alive while keyed by id: ids are reused
         if key in self.mesh_files:
             return [f'"string filename" "{self.mesh_files[key]}"']
         # A PLY file is copied when its uvs are in pbrt's convention (v up, the
