@@ -163,3 +163,22 @@ def test_v3_uber_stays_uber_not_plastic(tmp_path):
     ps = _v3_material_params(text, "uber")
     assert ps["Kd"] == [0.4] * 3 and ps["eta"] == [pytest.approx(1.7)]
     assert '"plastic"' not in text
+
+
+def test_v3_mix_amount_from_a_float_texture_gets_a_colour_twin(tmp_path):
+    """pbrt-v3's mix amount is a spectrum texture (materials/mixmat.cpp); a
+    float texture there (e.g. LuxCore's alpha channel) is written twice."""
+    from sceneport.scene import Scene
+    from sceneport.scene import materials as M
+    from sceneport.scene import textures as T
+    scene = Scene()
+    scene.textures["mask"] = T.CheckerboardTexture(name="mask", kind="float", tex1=1.0, tex2=0.0)
+    scene.materials["a"] = M.Diffuse(reflectance=0.8)
+    scene.materials["b"] = M.Diffuse(reflectance=0.2)
+    scene.materials["m"] = M.Mix(materials=("a", "b"), amount=T.TextureRef("mask"))
+    text = open(sceneport.write(scene, tmp_path / "v3", "pbrt-v3").main_file).read()
+    assert 'Texture "mask" "float" "checkerboard"' in text
+    assert 'Texture "mask-color" "color" "checkerboard"' in text
+    assert '"texture amount" "mask-color"' in text
+    text4 = open(sceneport.write(scene, tmp_path / "v4", "pbrt-v4").main_file).read()
+    assert '"texture amount" "mask"' in text4 and "mask-color" not in text4

@@ -146,3 +146,15 @@ def test_verify_reports_noise_level_agreement_across_renderers(tmp_path):
     assert t.metrics["mae"] < 1.5 * noise["mae"]
     assert all(abs(r - 1) < 0.03 for r in t.metrics["mean_ratio"])
     assert t.metrics["noise_mae"] == pytest.approx(noise["mae"])
+
+
+def test_compare_survives_black_images():
+    """HDR-FLIP aborts the process (a C++ exception) on a black reference: a
+    scene that renders black must still get its other numbers."""
+    from sceneport.verify.compare import compare
+    black = np.zeros((8, 8, 3), np.float32)
+    lit = np.full((8, 8, 3), 0.5, np.float32)
+    m = compare(black, lit)
+    assert m["flip"] is None and m["mae"] == pytest.approx(0.5)
+    ramp = np.linspace(0.1, 1.0, 8 * 8 * 3, dtype=np.float32).reshape(8, 8, 3)
+    assert compare(ramp, ramp * 1.2)["flip"] > 0

@@ -65,6 +65,14 @@ def flip(reference: np.ndarray, image: np.ndarray) -> tuple[float | None, np.nda
         import flip_evaluator
     except ImportError:
         return None, None
+    # HDR-FLIP picks its exposure range from the reference's luminance: for a
+    # black image (or one with a black median) that range is empty and the
+    # library throws a C++ exception that aborts the whole process ("Start
+    # exposure must be smaller than stop exposure!"). No FLIP for those.
+    lum = reference.reshape(-1, 3) @ np.array([0.2126, 0.7152, 0.0722], np.float32)
+    median = float(np.median(lum)) if lum.size else 0.0
+    if not (median > 1e-8 and float(lum.max()) > median and float(image.max()) > 0):
+        return None, None
     emap, mean, _ = flip_evaluator.evaluate(np.ascontiguousarray(np.maximum(reference, 0)),
                                             np.ascontiguousarray(np.maximum(image, 0)), "HDR",
                                             applyMagma=False)

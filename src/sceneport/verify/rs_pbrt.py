@@ -145,12 +145,14 @@ def render_rs_pbrt(scene_file: str | Path, workdir: str | Path, width: int = 64,
     scene_file, workdir = Path(scene_file), Path(workdir)
     main = stage(scene_file, workdir, set_film_and_sampler(
         scene_file.read_text(encoding="utf-8", errors="replace"), width, spp, sampler))
-    out_png = workdir / "pbrt.png"
+    # Run in the staged scene folder: rs_pbrt opens "spectrum" files relative
+    # to its working directory, everything else relative to -p's folder.
+    out_png = main.parent / "pbrt.png"
     out_png.unlink(missing_ok=True)
-    cmd = [exe, "-t", str(threads or os.cpu_count() or 1), "-p", os.path.relpath(main, workdir)]
+    cmd = [exe, "-t", str(threads or os.cpu_count() or 1), "-p", main.name]
     start = time.perf_counter()
     try:
-        p = subprocess.run(cmd, cwd=workdir, capture_output=True, text=True, timeout=timeout,
+        p = subprocess.run(cmd, cwd=main.parent, capture_output=True, text=True, timeout=timeout,
                            env=dict(os.environ, RUST_BACKTRACE="0"))
     except subprocess.TimeoutExpired:
         raise RenderFailed(f"rs_pbrt timed out after {timeout:.0f} s") from None

@@ -90,9 +90,24 @@ def _one_row_up(image):
     return np.concatenate([image[1:], image[-1:]])
 
 
+def _luxcore_root(cfg: str) -> str | None:
+    """The folder LuxCore must start in for `cfg`: its names are relative to
+    the start folder (LuxCore's convention), which is the .cfg's folder or one
+    of its parents (the one where its `scene.file` exists)."""
+    import re
+    m = re.search(r'^\s*scene\.file\s*=\s*"?([^"\n]+?)"?\s*$', Path(cfg).read_text(errors="replace"), re.M)
+    if m is None:
+        return None
+    folder = Path(cfg).resolve().parent
+    for candidate in (folder, *folder.parents):
+        if (candidate / m.group(1)).exists():
+            return str(candidate)
+    return None
+
+
 def _luxcore(scene_file, workdir, width, spp, seed):
     from .luxcore_process import render  # pyluxcore in a child process: see there
-    r = render(str(scene_file), width=width, spp=spp, seed=seed + 1)
+    r = render(str(scene_file), width=width, spp=spp, seed=seed + 1, root=_luxcore_root(str(scene_file)))
     return _one_row_up(r.image), r.seconds
 
 
@@ -259,8 +274,11 @@ def verify(source: str, targets: list[str], outdir: str, *, width: int = 64, spp
                 r.metrics["noise_relmse"] = ref.metrics["relmse"]
                 # At noise level: within twice the source's own seed-to-seed
                 # difference (+ 8-bit rounding), and mean brightness within 5%.
-                r.metrics["agrees"] = bool(r.metrics["mae"] <= AGREE_NOISE_FACTOR * ref.metrics["mae"] + 1e-3
-                                           and all(abs(x - 1) <= AGREE_MEAN_RATIO for x in r.metrics["mean_ratio"]))
+                # A noise level of about 0 means the two seeds gave one image
+                # (rs_pbrt ignores the sampler with some integrators): no verdict.
+                r.metrics["agrees"] = None if ref.metrics["mae"] < 1e-4 else bool(
+                    r.metrics["mae"] <= AGREE_NOISE_FACTOR * ref.metrics["mae"] + 1e-3
+                    and all(abs(x - 1) <= AGREE_MEAN_RATIO for x in r.metrics["mean_ratio"]))
 
     v = Verification(source, fmt, width, spp, ref, results)
     from .sheet import side_by_side

@@ -298,6 +298,8 @@ class _Writer:
         if isinstance(m, M.Mix):
             a, b = (refs.get(n, n) for n in m.materials)
             amount = self.as_float(m.amount, f"material '{m.name}': pbrt-v4 mix amount") if v4 else m.amount
+            if not v4 and isinstance(amount, T.TextureRef) and amount.name in getattr(self, "twins", {}):
+                amount = T.TextureRef(self.twins[amount.name])
             ps.append(v("amount", amount, kind="float" if v4 else "spectrum")[0])
             if v4:
                 return "mix", ps + [f'"string materials" [ "{a}" "{b}" ]']
@@ -364,6 +366,21 @@ class _Writer:
                 fl("flatness", m.flatness), f'"bool thin" {fmt_bool(m.thin, False)}']
 
     # -------------------------------------------------------------- textures
+
+    def spectrum_twins(self) -> None:
+        """pbrt-v3's mix `amount` is a spectrum texture (materials/mixmat.cpp
+        `Texture<Spectrum>`; rs_pbrt refuses a float one): a float texture used
+        there gets a colour twin, `<name>-color`, that the mix refers to."""
+        import dataclasses
+        self.twins: dict[str, str] = {}
+        for m in self.scene.materials.values():
+            ref = m.amount if isinstance(m, M.Mix) else None
+            t = self.scene.textures.get(ref.name) if isinstance(ref, T.TextureRef) else None
+            if t is None or t.kind != "float" or ref.name in self.twins:
+                continue
+            twin = f"{ref.name}-color"
+            self.texture(dataclasses.replace(t, name=twin, kind="spectrum"))
+            self.twins[ref.name] = twin
 
     def texture(self, t: T.Texture) -> None:
         v = self.spectrum
@@ -1046,6 +1063,8 @@ class _Writer:
         self.emit("")
         for t in sc.textures.values():
             self.texture(t)
+        if not self.v4:
+            self.spectrum_twins()
         refs = self.material_refs()
         for name in _material_order(sc):
             m = sc.materials[name]
