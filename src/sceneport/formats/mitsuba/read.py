@@ -2,7 +2,7 @@
 canonical Scene.
 
 Semantics come from the renderers' sources (mitsuba3 src/<family>/<plugin>.cpp;
-0.6 src/<family>/<plugin>.cpp where it differs) and /work/shared/docs/FORMAT-FACTS.md.
+0.6 src/<family>/<plugin>.cpp where it differs) and ../shared/docs/FORMAT-FACTS.md.
 Each plugin's file version decides its defaults (0.6 conductor copper, 3 mirror).
 """
 
