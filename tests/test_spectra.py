@@ -85,7 +85,7 @@ def test_constant_spectrum_has_luminance_one():
 def test_cie_fit_is_within_two_percent_of_the_table():
     lam = np.arange(360.0, 831.0)
     table = SP.cie_xyz(lam)
-    fit = SP._wyman_xyz(lam)
+    fit = SP.wyman_xyz(lam)  # the fit, as assets.spectra imports it from scene.spectra
     assert SP.cie_source() in ("mitsuba CIE 1931 table", "Wyman-Sloan-Shirley fit")
     ratio = fit.sum(axis=0) / table.sum(axis=0)
     assert np.all(np.abs(ratio - 1) < 0.02), ratio

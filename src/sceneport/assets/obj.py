@@ -60,13 +60,13 @@ A vectorised fixed-point float parser was tried and was slower than
 
 from __future__ import annotations
 
-import mmap
 import os
 import re
 
 import numpy as np
 
 from ..diagnostics import SceneError, SourceLoc
+from .mapped import close_mapped, map_file
 
 __all__ = ["read_obj", "read_obj_parts"]
 
@@ -82,31 +82,10 @@ class _Bad(Exception):
         self.message, self.line, self.col = message, line, col
 
 
-def _open(path: str):
-    try:
-        with open(path, "rb") as f:
-            try:
-                return mmap.mmap(f.fileno(), 0, access=mmap.ACCESS_READ)
-            except ValueError:  # empty file
-                return b""
-    except FileNotFoundError:
-        raise SceneError("OBJ file not found", SourceLoc(path), code="missing-file") from None
-    except OSError as e:
-        raise SceneError(f"cannot read OBJ file: {e.strerror or e}", SourceLoc(path)) from None
-
-
 def _exclusive(counts) -> np.ndarray:
     """Exclusive prefix sum: where each run starts (int64)."""
     c = np.asarray(counts, np.int64)
     return np.cumsum(c) - c
-
-
-def _close(data) -> None:
-    if isinstance(data, mmap.mmap):
-        try:
-            data.close()
-        except BufferError:  # a traceback still holds a view of it: the GC closes it
-            pass
 
 
 _BLANK = np.zeros(256, bool)
@@ -261,13 +240,13 @@ def _has_continuations(data) -> bool:
 def read_obj(path, info: dict | None = None) -> dict:
     """The whole OBJ file as one triangle mesh (see the module doc)."""
     path = os.fspath(path)
-    data = _open(path)
+    data = map_file(path, "OBJ file")
     try:
         return _read(data, info)
     except _Bad as e:
         raise SceneError(e.message, SourceLoc(path, e.line, e.col if e.line else 0)) from None
     finally:
-        _close(data)
+        close_mapped(data)
 
 
 def _read(data, info: dict | None) -> dict:

@@ -63,6 +63,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..diagnostics import SceneError, SourceLoc
+from .mapped import close_mapped
 
 __all__ = ["read_ply", "read_ply_header", "write_ply"]
 
@@ -821,11 +822,7 @@ def read_ply(path: str, info: dict | None = None) -> dict:
     except (ValueError, IndexError, TypeError, OverflowError, MemoryError) as e:
         raise SceneError(f"malformed PLY file ({type(e).__name__}: {e})", SourceLoc(path)) from None
     finally:
-        if isinstance(data, mmap.mmap):
-            try:
-                data.close()
-            except BufferError:  # views still alive in a traceback: the GC closes it
-                pass
+        close_mapped(data)
 
 
 def _read(data: bytes, info: dict | None) -> dict:

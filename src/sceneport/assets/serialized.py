@@ -40,7 +40,6 @@ mesh is held once, never as a decompressed copy plus the arrays.
 
 from __future__ import annotations
 
-import mmap
 import os
 import struct
 import zlib
@@ -48,6 +47,7 @@ import zlib
 import numpy as np
 
 from ..diagnostics import SceneError, SourceLoc
+from .mapped import close_mapped, map_file
 
 __all__ = ["read_serialized", "serialized_shape_count", "write_serialized"]
 
@@ -61,27 +61,6 @@ _U32_MAX = 2**32 - 1
 
 class _Bad(Exception):
     pass
-
-
-def _open(path: str):
-    try:
-        with open(path, "rb") as f:
-            try:
-                return mmap.mmap(f.fileno(), 0, access=mmap.ACCESS_READ)
-            except ValueError:  # empty file: mmap refuses it
-                return b""
-    except FileNotFoundError:
-        raise SceneError("serialized mesh file not found", SourceLoc(path), code="missing-file") from None
-    except OSError as e:
-        raise SceneError(f"cannot read serialized mesh file: {e.strerror or e}", SourceLoc(path)) from None
-
-
-def _close(data) -> None:
-    if isinstance(data, mmap.mmap):
-        try:
-            data.close()
-        except BufferError:  # a traceback still holds a view of it: the GC closes it
-            pass
 
 
 class _Inflater:
@@ -206,13 +185,13 @@ def _offsets(data) -> list[int]:
 def serialized_shape_count(path) -> int:
     """The number of shapes in a ``.serialized`` file."""
     path = os.fspath(path)
-    data = _open(path)
+    data = map_file(path, "serialized mesh file")
     try:
         return len(_offsets(data))
     except _Bad as e:
         raise SceneError(str(e), SourceLoc(path)) from None
     finally:
-        _close(data)
+        close_mapped(data)
 
 
 def read_serialized(path, shape_index: int = 0, *, flip_v: bool = True, info: dict | None = None) -> dict:
@@ -221,13 +200,13 @@ def read_serialized(path, shape_index: int = 0, *, flip_v: bool = True, info: di
     ``flags`` and ``unused`` (``["colors"]`` when the file has vertex colours
     the canonical mesh cannot hold)."""
     path = os.fspath(path)
-    data = _open(path)
+    data = map_file(path, "serialized mesh file")
     try:
         return _read(data, shape_index, flip_v, info)
     except _Bad as e:
         raise SceneError(str(e) if shape_index == 0 else f"shape {shape_index}: {e}", SourceLoc(path)) from None
     finally:
-        _close(data)
+        close_mapped(data)
 
 
 def _read(data, shape_index: int, flip_v: bool, info: dict | None) -> dict:

@@ -46,7 +46,7 @@ import numpy as np
 
 from ..diagnostics import SceneError, SourceLoc
 from ..formats.pbrt.spectra_data import GLASS_ETA, METAL_RGB
-from ..scene.spectra import blackbody_peak_over_luminance, planck
+from ..scene.spectra import blackbody_peak_over_luminance, planck, wyman_xyz
 from .data import HERE as DATA_DIR
 from .data import mitsuba_data_dir
 
@@ -65,16 +65,6 @@ CIE_MIN, CIE_MAX = 360.0, 830.0
 
 # ---------------------------------------------------------------- CIE curves
 
-def _wyman_xyz(lam: np.ndarray) -> np.ndarray:
-    def g(x, mu, s1, s2):
-        s = np.where(x < mu, s1, s2)
-        return np.exp(-0.5 * ((x - mu) / s) ** 2)
-    x = 1.056 * g(lam, 599.8, 37.9, 31.0) + 0.362 * g(lam, 442.0, 16.0, 26.7) - 0.065 * g(lam, 501.1, 20.4, 26.2)
-    y = 0.821 * g(lam, 568.8, 46.9, 40.5) + 0.286 * g(lam, 530.9, 16.3, 31.1)
-    z = 1.217 * g(lam, 437.0, 11.8, 36.0) + 0.681 * g(lam, 459.0, 26.0, 13.8)
-    return np.stack([x, y, z], axis=-1)
-
-
 @lru_cache(maxsize=1)
 def _cie_table() -> tuple[np.ndarray, np.ndarray, str]:
     lam = np.arange(CIE_MIN, CIE_MAX + 0.5, 1.0)
@@ -85,7 +75,7 @@ def _cie_table() -> tuple[np.ndarray, np.ndarray, str]:
             return lam, np.array([list(f(float(v))) for v in lam], dtype=np.float64), "mitsuba CIE 1931 table"
         except Exception:  # a broken mitsuba install: fall back to the fit
             pass
-    return lam, _wyman_xyz(lam), "Wyman-Sloan-Shirley fit"
+    return lam, wyman_xyz(lam), "Wyman-Sloan-Shirley fit"
 
 
 def cie_source() -> str:

@@ -226,3 +226,29 @@ class Unknown(Material):
     type: str = ""
     source_format: str = ""
     params: dict[str, Any] = field(default_factory=dict)
+
+
+def dependency_order(materials: dict[str, Material], names=None) -> list[str]:
+    """The names of `materials` (taken in the order of `names`, default the
+    dict's) with every mix and two-sided material after the materials it
+    refers to, as writers that resolve references in document order need.
+    A material that refers to itself through mixes is an error."""
+    from ..diagnostics import SceneError
+    order: list[str] = []
+    seen: set[str] = set()
+
+    def visit(name: str, stack: tuple = ()) -> None:
+        if name in seen or name not in materials:
+            return
+        if name in stack:
+            raise SceneError(f"material '{name}' refers to itself through mix/twosided")
+        m = materials[name]
+        for dep in (m.materials if isinstance(m, Mix) else (m.front, m.back) if isinstance(m, TwoSided) else ()):
+            if dep:
+                visit(dep, stack + (name,))
+        seen.add(name)
+        order.append(name)
+
+    for name in (materials if names is None else names):
+        visit(name)
+    return order

@@ -108,6 +108,18 @@ def blackbody_peak_over_luminance(kelvin: float) -> float:
     return lum if lum > 0 else 1.0
 
 
+def wyman_xyz(lam: np.ndarray) -> np.ndarray:
+    """CIE 1931 x-bar, y-bar, z-bar at `lam` (nm), shape (..., 3): the
+    multi-lobe Gaussian fits of Wyman, Sloan and Shirley (JCGT 2013)."""
+    def g(x, mu, s1, s2):
+        s = np.where(x < mu, s1, s2)
+        return np.exp(-0.5 * ((x - mu) / s) ** 2)
+    x = 1.056 * g(lam, 599.8, 37.9, 31.0) + 0.362 * g(lam, 442.0, 16.0, 26.7) - 0.065 * g(lam, 501.1, 20.4, 26.2)
+    y = 0.821 * g(lam, 568.8, 46.9, 40.5) + 0.286 * g(lam, 530.9, 16.3, 31.1)
+    z = 1.217 * g(lam, 437.0, 11.8, 36.0) + 0.681 * g(lam, 459.0, 26.0, 13.8)
+    return np.stack([x, y, z], axis=-1)
+
+
 def blackbody_rgb(kelvin: float) -> RGB:
     """Approximate linear-sRGB chromaticity of a black body, luminance 1.
 
@@ -115,14 +127,7 @@ def blackbody_rgb(kelvin: float) -> RGB:
     """
     lam = np.arange(360.0, 831.0, 1.0)
     b = planck(lam, kelvin)
-
-    def g(x, mu, s1, s2):
-        s = np.where(x < mu, s1, s2)
-        return np.exp(-0.5 * ((x - mu) / s) ** 2)
-
-    xb = 1.056 * g(lam, 599.8, 37.9, 31.0) + 0.362 * g(lam, 442.0, 16.0, 26.7) - 0.065 * g(lam, 501.1, 20.4, 26.2)
-    yb = 0.821 * g(lam, 568.8, 46.9, 40.5) + 0.286 * g(lam, 530.9, 16.3, 31.1)
-    zb = 1.217 * g(lam, 437.0, 11.8, 36.0) + 0.681 * g(lam, 459.0, 26.0, 13.8)
+    xb, yb, zb = wyman_xyz(lam).T
     X, Y, Z = (float(np.sum(b * c)) for c in (xb, yb, zb))
     X, Z = X / Y, Z / Y
     r = 3.2404542 * X - 1.5371385 - 0.4985314 * Z

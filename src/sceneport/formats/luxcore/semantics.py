@@ -147,13 +147,8 @@ def sampled_to_rgb(wavelengths, values) -> RGB:
 
     lam = np.arange(360.0, 831.0, 1.0)
     v = np.interp(lam, np.asarray(wavelengths, float), np.asarray(values, float))
-
-    def g(x, mu, s1, s2):
-        s = np.where(x < mu, s1, s2)
-        return np.exp(-0.5 * ((x - mu) / s) ** 2)
-    xb = 1.056 * g(lam, 599.8, 37.9, 31.0) + 0.362 * g(lam, 442.0, 16.0, 26.7) - 0.065 * g(lam, 501.1, 20.4, 26.2)
-    yb = 0.821 * g(lam, 568.8, 46.9, 40.5) + 0.286 * g(lam, 530.9, 16.3, 31.1)
-    zb = 1.217 * g(lam, 437.0, 11.8, 36.0) + 0.681 * g(lam, 459.0, 26.0, 13.8)
+    from ...scene.spectra import wyman_xyz
+    xb, yb, zb = wyman_xyz(lam).T
     norm = float(np.sum(yb))
     X, Y, Z = (float(np.sum(v * c)) / norm for c in (xb, yb, zb))
     # XYZ (equal-energy white at X = Y = Z = 1) to linear sRGB, then keep the

@@ -549,7 +549,7 @@ class _Writer:
             self.warn("approximated", f"{what}: a one-sided material is two-sided in LuxCore")
 
     def materials(self) -> None:
-        for name in _material_order(self.scene):
+        for name in M.dependency_order(self.scene.materials, sorted(self.scene.materials)):
             self.material_body(name, self.scene.materials[name])
 
     def variant(self, shape: S.Shape, index: int) -> str:
@@ -861,24 +861,6 @@ class _Writer:
         self.out.write_text(self.main_name, self.cfg())
 
 
-def _material_order(scene: Scene) -> list[str]:
-    """Materials after those they refer to (mix, twosided)."""
-    order: list[str] = []
-    seen: set[str] = set()
-
-    def visit(n: str) -> None:
-        if n in seen or n not in scene.materials:
-            return
-        seen.add(n)
-        m = scene.materials[n]
-        refs = list(m.materials) if isinstance(m, M.Mix) else \
-            [m.front] + ([m.back] if m.back else []) if isinstance(m, M.TwoSided) else []
-        for r in refs:
-            visit(r)
-        order.append(n)
-    for n in sorted(scene.materials):
-        visit(n)
-    return order
 
 
 def _scaled(v, s):

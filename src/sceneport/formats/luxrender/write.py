@@ -28,7 +28,7 @@ from ...scene import textures as T
 from ...scene.scene import Scene
 from ...scene.spectra import RGB, Blackbody, NamedSpectrum, SampledSpectrum, blackbody_peak_over_luminance
 from ..asset_copy import copy_asset
-from ..pbrt.write import (INLINE_LIMIT, _material_order, _scalar_eta, fmt, fmt_array, fmt_list, named_to_rgb,
+from ..pbrt.write import (INLINE_LIMIT, _scalar_eta, fmt, fmt_array, fmt_list, named_to_rgb,
                           primitive_mesh)
 from .read import FORMAT, METAL_NAMES, linear_tonemap_factor, rgb_luminance
 
@@ -369,7 +369,7 @@ class _Writer:
     # -------------------------------------------------------------- materials
 
     def materials(self):
-        for name in _material_order(self.scene):
+        for name in M.dependency_order(self.scene.materials):
             self.material(name, self.scene.materials[name])
 
     def roughness(self, r: M.Roughness, what: str) -> list[str]:

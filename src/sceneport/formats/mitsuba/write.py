@@ -30,6 +30,7 @@ import numpy as np
 
 from ...diagnostics import Diagnostics, SceneError
 from ...output import Output
+from ..asset_copy import copy_asset
 from ...scene import lights as L
 from ...scene import materials as M
 from ...scene import media as MD
@@ -711,19 +712,7 @@ class _Writer:
     # -------------------------------------------------------------- assets
 
     def asset(self, filename: str) -> str:
-        if filename in self.asset_files:
-            return self.asset_files[filename]
-        src = filename if os.path.isabs(filename) else os.path.join(self.scene.base_dir, filename)
-        rel = os.path.normpath(filename)
-        if os.path.isabs(filename) or rel.startswith(".."):
-            rel = os.path.join("assets", os.path.basename(filename))
-        rel = self.out.unique(rel)
-        if os.path.exists(src):
-            self.out.copy(src, rel)
-        else:
-            self.note("missing-file", f"'{filename}' does not exist; the reference is written but no file copied")
-        self.asset_files[filename] = rel.replace(os.sep, "/")
-        return self.asset_files[filename]
+        return copy_asset(self.out, self.scene.base_dir, filename, self.asset_files, self.note)
 
     def mesh_file(self, mesh: S.MeshData) -> str:
         key = id(mesh)
@@ -1323,7 +1312,7 @@ class _Writer:
         root.add(self.integrator(), self.sensor())
         for t in sc.textures.values():
             root.add(self.texture(t))
-        for name in _material_order(sc):
+        for name in M.dependency_order(sc.materials):
             root.add(self.bsdf(sc.materials[name], name))
         for name, med in sc.media.items():
             root.add(self.medium(name, med))
@@ -1466,27 +1455,6 @@ def _as_primitive(s: S.TriangleMesh, kind, local: np.ndarray, reverse: bool) -> 
                 transform_end=end)
 
 
-def _material_order(scene: Scene) -> list[str]:
-    """Materials in an order where a bsdf comes after the ones it refers to
-    (Mitsuba resolves <ref> in document order)."""
-    order, seen = [], set()
-
-    def visit(name, stack=()):
-        if name in seen or name not in scene.materials:
-            return
-        if name in stack:
-            raise SceneError(f"material '{name}' refers to itself through mix/twosided")
-        m = scene.materials[name]
-        deps = m.materials if isinstance(m, M.Mix) else (m.front, m.back) if isinstance(m, M.TwoSided) else ()
-        for dep in deps:
-            if dep:
-                visit(dep, stack + (name,))
-        seen.add(name)
-        order.append(name)
-
-    for n in scene.materials:
-        visit(n)
-    return order
 
 
 def _has_specular(scene: Scene) -> bool:

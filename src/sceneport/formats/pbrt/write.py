@@ -1066,7 +1066,7 @@ class _Writer:
         if not self.v4:
             self.spectrum_twins()
         refs = self.material_refs()
-        for name in _material_order(sc):
+        for name in M.dependency_order(sc.materials):
             m = sc.materials[name]
             if isinstance(m, M.TwoSided):
                 continue
@@ -1160,25 +1160,6 @@ class _Writer:
         return refs
 
 
-def _material_order(scene: Scene) -> list[str]:
-    """Materials in an order where a mix comes after what it mixes."""
-    order, seen = [], set()
-
-    def visit(name, stack=()):
-        if name in seen or name not in scene.materials:
-            return
-        if name in stack:
-            raise SceneError(f"material '{name}' refers to itself through mix/twosided")
-        m = scene.materials[name]
-        for dep in (m.materials if isinstance(m, M.Mix) else (m.front, m.back) if isinstance(m, M.TwoSided) else ()):
-            if dep:
-                visit(dep, stack + (name,))
-        seen.add(name)
-        order.append(name)
-
-    for n in scene.materials:
-        visit(n)
-    return order
 
 
 def _prefixed(param: str, prefix: str) -> str:
