@@ -576,10 +576,6 @@ def test_mitsuba_reader_and_writer_use_the_same_frame():
 
 
 def _mitsuba():
-    try:  # OpenEXR before mitsuba (see tests/test_sky.py)
-        import OpenEXR  # noqa: F401
-    except ImportError:
-        pass
     mi = pytest.importorskip("mitsuba", reason="Mitsuba 3 (pip install mitsuba) is the reference")
     mi.set_variant("scalar_rgb")
     return mi

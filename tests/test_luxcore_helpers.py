@@ -12,6 +12,22 @@ from PIL import Image
 import sceneport
 
 
+# A grey plane (kd 0.5) seen from straight above, 10 degrees of view: the
+# scene of the light tests, which add their light's properties after it.
+GREY_PLANE_SCN = """scene.camera.lookat.orig = 0 0 5
+scene.camera.lookat.target = 0 0 0
+scene.camera.up = 0 1 0
+scene.camera.fieldofview = 10
+scene.materials.m.type = matte
+scene.materials.m.kd = 0.5 0.5 0.5
+scene.shapes.p.type = inlinedmesh
+scene.shapes.p.vertices = -50 -50 0  50 -50 0  50 50 0  -50 50 0
+scene.shapes.p.faces = 0 1 2  0 2 3
+scene.objects.p.shape = p
+scene.objects.p.material = m
+"""
+
+
 def require_pyluxcore():
     """Skip when pyluxcore is missing; returns `luxcore_process`, whose
     `render` runs LuxCore in a child process. pyluxcore is never imported

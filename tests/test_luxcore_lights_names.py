@@ -19,23 +19,12 @@ from sceneport.assets import sky as SKY
 from sceneport.scene import lights as L
 from sceneport.scene import media as V
 from sceneport.scene.spectra import RGB
-from test_luxcore_helpers import require_pyluxcore
+from test_luxcore_helpers import GREY_PLANE_SCN, require_pyluxcore
 
 SUN = (0.3, 0.2, 0.9)
 
 # a grey plane (kd 0.5) seen from straight above, lit by one light put in by the test
-_PLANE_SCN = """scene.camera.lookat.orig = 0 0 5
-scene.camera.lookat.target = 0 0 0
-scene.camera.up = 0 1 0
-scene.camera.fieldofview = 10
-scene.materials.m.type = matte
-scene.materials.m.kd = 0.5 0.5 0.5
-scene.shapes.p.type = inlinedmesh
-scene.shapes.p.vertices = -50 -50 0  50 -50 0  50 50 0  -50 50 0
-scene.shapes.p.faces = 0 1 2  0 2 3
-scene.objects.p.shape = p
-scene.objects.p.material = m
-scene.lights.sun.type = sun
+_PLANE_SCN = GREY_PLANE_SCN + """scene.lights.sun.type = sun
 scene.lights.sun.dir = {dir}
 scene.lights.sun.turbidity = 3
 scene.lights.sun.gain = {gain} {gain} {gain}

@@ -179,21 +179,11 @@ for _r in corpus_entries("pbrt-v3", "pbrt-v4", "mitsuba-0.6", "mitsuba-3"):
 CROSS_GAPS: dict[str, str] = {}
 
 
-def _mitsuba_reader_ready() -> bool:
-    try:
-        from sceneport.formats.mitsuba import read  # noqa: F401
-        return True
-    except ImportError:
-        return False
-
-
 @pytest.mark.parametrize("group", [pytest.param(g, marks=[pytest.mark.xfail(reason=CROSS_GAPS[g], strict=False)]
                                                 if g in CROSS_GAPS else []) for g in sorted(SAME)]
                          or [pytest.param(None, marks=pytest.mark.skip(reason=f"corpus not found at {CORPUS}"))])
 def test_bitterli_scenes_in_every_format_render_alike(group, tmp_path):
     rows = SAME[group]
-    if any(r["format"].startswith("mitsuba") for r in rows) and not _mitsuba_reader_ready():
-        rows = [r for r in rows if not r["format"].startswith("mitsuba")]
     images, floors, mean_noise = {}, {}, {}
     for r in rows:
         # 64 spp: at 16 the small bright lights of veach-mis make the image

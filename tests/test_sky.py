@@ -20,14 +20,10 @@ from sceneport.diagnostics import Diagnostics
 from sceneport.passes.sky import bake_sky_image, bake_sky_lights
 from sceneport.scene import lights as L
 from sceneport.scene.scene import Scene
-from sceneport.scene.spectra import RGB
+from test_luxcore_helpers import GREY_PLANE_SCN
 
 from conftest import CORPUS
 
-try:  # OpenEXR before mitsuba: the other order aborts the process when pyluxcore loads later
-    import OpenEXR  # noqa: F401
-except ImportError:
-    pass
 mi = pytest.importorskip("mitsuba", reason="mitsuba 3 (pip install mitsuba) is the reference sky")
 
 
@@ -306,18 +302,7 @@ def test_corpus_luxcore_sky2_scene_baked_for_rs_pbrt_renders_like_luxcore(lights
     assert np.all(np.abs(got / ref - 1) < bound), (got, ref, got / ref)
 
 
-_LUX_PLANE = """scene.camera.lookat.orig = 0 0 5
-scene.camera.lookat.target = 0 0 0
-scene.camera.up = 0 1 0
-scene.camera.fieldofview = 10
-scene.materials.m.type = matte
-scene.materials.m.kd = 0.5 0.5 0.5
-scene.shapes.p.type = inlinedmesh
-scene.shapes.p.vertices = -50 -50 0  50 -50 0  50 50 0  -50 50 0
-scene.shapes.p.faces = 0 1 2  0 2 3
-scene.objects.p.shape = p
-scene.objects.p.material = m
-scene.lights.sky.type = sky2
+_LUX_PLANE = GREY_PLANE_SCN + """scene.lights.sky.type = sky2
 scene.lights.sky.dir = {dir}
 scene.lights.sky.turbidity = {turbidity}
 scene.lights.sky.groundalbedo = 0 0 0
@@ -676,18 +661,7 @@ def test_corpus_luxrender_sunsky_scenes_light_alike_in_rs_pbrt_and_mitsuba3(name
     assert np.all(mb < _preetham_plane_prediction(sun, sky.turbidity, sky.scale, albedo=1.0)), mb
 
 
-_LUX_SUN_PLANE = """scene.camera.lookat.orig = 0 0 5
-scene.camera.lookat.target = 0 0 0
-scene.camera.up = 0 1 0
-scene.camera.fieldofview = 10
-scene.materials.m.type = matte
-scene.materials.m.kd = 0.5 0.5 0.5
-scene.shapes.p.type = inlinedmesh
-scene.shapes.p.vertices = -50 -50 0  50 -50 0  50 50 0  -50 50 0
-scene.shapes.p.faces = 0 1 2  0 2 3
-scene.objects.p.shape = p
-scene.objects.p.material = m
-scene.lights.sun.type = sun
+_LUX_SUN_PLANE = GREY_PLANE_SCN + """scene.lights.sun.type = sun
 scene.lights.sun.dir = {dir}
 scene.lights.sun.turbidity = {turbidity}
 scene.lights.sun.gain = {gain} {gain} {gain}

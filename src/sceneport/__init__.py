@@ -23,7 +23,6 @@ _LAZY = {
 
 if TYPE_CHECKING:
     from .api import ConversionResult, StrictError, WriteResult, convert, dry_run, read, write
-    from .verify import run as _verify_run  # noqa: F401  (sceneport.verify is callable)
     from .diagnostics import Diagnostic, Diagnostics, SceneError, SourceLoc
     from .scene import Scene
 
