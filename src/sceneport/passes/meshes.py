@@ -41,25 +41,42 @@ def mesh_key(mesh: S.MeshData) -> tuple:
     return ("content", h.hexdigest())
 
 
+def _shape_signature(mesh: S.MeshData) -> tuple:
+    """What two equal meshes must share, cheap to get: the file of an
+    unloaded PLY, else the shapes and types of the arrays."""
+    if not mesh.loaded and mesh.source_file and mesh.source_format == "ply":
+        return ("ply-file", mesh.source_file)
+    return tuple(None if a is None else (a.dtype.str, a.shape)
+                 for a in (getattr(mesh, name) for name in S.MeshData._FIELDS))
+
+
 def share_meshes(scene: Scene, diagnostics: Diagnostics) -> Scene:
     """Shapes with equal meshes hold one `MeshData` object (in place; the
-    pipeline runs passes on a copy). A note says how many were merged."""
+    pipeline runs passes on a copy). A note says how many were merged. Only
+    meshes whose array shapes match another's are hashed: a scene's one big
+    mesh costs nothing here."""
+    meshes: dict[int, S.MeshData] = {}
+    for shape in scene.all_shapes():
+        if isinstance(shape, S.TriangleMesh):
+            meshes.setdefault(id(shape.mesh), shape.mesh)
+    by_signature: dict[tuple, list[int]] = {}
+    for key, mesh in meshes.items():
+        by_signature.setdefault(_shape_signature(mesh), []).append(key)
+    keys: dict[int, tuple] = {}
+    for signature, ids in by_signature.items():
+        for i in ids:
+            keys[i] = mesh_key(meshes[i]) if len(ids) > 1 else ("alone", i)
     first: dict[tuple, S.MeshData] = {}
     uses: dict[tuple, int] = {}
-    seen_ids: dict[int, tuple] = {}
     for shape in scene.all_shapes():
         if not isinstance(shape, S.TriangleMesh):
             continue
-        mesh = shape.mesh
-        key = seen_ids.get(id(mesh))
-        if key is None:
-            key = mesh_key(mesh)
-            seen_ids[id(mesh)] = key
+        key = keys[id(shape.mesh)]
         uses[key] = uses.get(key, 0) + 1
         if key in first:
             shape.mesh = first[key]
         else:
-            first[key] = mesh
+            first[key] = shape.mesh
     merged = sum(1 for k in first if uses[k] > 1)
     if merged:
         diagnostics.add("asset", f"{merged} mesh{'es' if merged > 1 else ''} shared by several shapes "
