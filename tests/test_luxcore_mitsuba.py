@@ -18,7 +18,7 @@ import numpy as np
 import pytest
 
 import sceneport
-from conftest import corpus_params, entry_path
+from conftest import CORPUS, corpus_entries, corpus_params, entry_path
 from test_luxcore_helpers import align_to_pbrt, mean_abs_diff, render_luxcore, require_pyluxcore, small
 from modeldiff import diff
 
@@ -26,6 +26,8 @@ WIDTH, SPP = 48, 16
 
 # (difference, the diagnostic of the LuxCore write that announces it)
 EXPLAINED = [
+    (r"shapes\[\d+\](: TriangleMesh|\.transform|\.reverse_orientation|\.mesh\.(positions|normals|uvs|indices))",
+     r"is written as Mitsuba's (rectangle|cube)"),
     (r"options\.camera\.(fov|fov_axis)\b", r"field of view .* written as"),
     (r"options\.(film|integrator|sampler|camera)?\.?params\[|options\.params\[", r"settings of other renderers"),
     (r"options\.integrator\.kind", r"integrator"),
@@ -58,13 +60,13 @@ def test_mitsuba3_through_luxcore_loses_only_what_it_reports(row, tmp_path):
     assert [str(d) for d in converted.diagnostics if d.code == "unused-parameter"] == []
     back = sceneport.write(converted, tmp_path / "back", "mitsuba-3")
     final = sceneport.read(back.main_file, "mitsuba-3")
-    messages = [d.message for d in middle.diagnostics]
+    messages = [d.message for d in middle.diagnostics] + [d.message for d in back.diagnostics]
     unexplained = []
     for difference in diff(scene, final):
         reasons = [why for field, why in EXPLAINED if re.search(field, difference)]
         if not reasons or not any(re.search(r, m) for r in reasons for m in messages):
             unexplained.append(difference)
-    assert unexplained == [], f"not announced by the LuxCore write: {unexplained[:5]}; messages: {messages}"
+    assert unexplained == [], f"not announced by the writers: {unexplained[:5]}; messages: {messages}"
 
 
 _MITSUBA_RENDER = r"""
@@ -84,23 +86,19 @@ def render_mitsuba(xml, out_npy, spp, seed=0) -> np.ndarray:
     return np.load(out_npy)
 
 
-LUXCORE_TO_MITSUBA_GAPS = {
-    # Was 2.1x noise, Mitsuba 2x brighter: LuxCore scattered once only
-    # (multiscattering 0, its default; slg/volumes/homogenous.cpp), now
-    # rendered multiply on both sides. Measured after (48 px, 16 spp): 0.95x
-    # noise, Mitsuba still 21% brighter (mean 0.144 vs 0.118): not understood
-    # yet (path depth counting of volume events is a suspect).
-    "luxcore/media__media": "0.95x noise but Mitsuba 21% brighter (mean 0.144 vs 0.118) once both scatter "
-                            "multiply; the rest is not understood yet",
-    # The mix amount is the alpha channel of rgba.png (channel "alpha"), now
-    # written for Mitsuba as a grey linear file of that channel. Measured
-    # (48 px, 16 spp, mean luminance): LuxCore 0.1545; Mitsuba with the alpha
-    # 0.167, with amount 1 everywhere 0.158, with 1 - alpha 0.165, with the
-    # colour's mean 0.160. Premultiplying the colour by alpha changes nothing.
-    # How LuxCore reads that channel is not found yet.
-    "luxcore/simple-mat__simple-mat": "mix amount from the image's alpha channel: Mitsuba 8% brighter than "
-                                      "LuxCore (0.167 vs 0.1545 mean luminance); LuxCore's reading of the "
-                                      "alpha channel is not understood yet",
+LUXCORE_TO_MITSUBA_GAPS: dict[str, str] = {
+    # (luxcore/media__media: Mitsuba was 21% brighter in the mean of the
+    # clamped 16-spp images, 0.144 vs 0.118. Not a conversion error: LuxCore's
+    # estimate is the noisier one and clamping takes more from it. Unclamped
+    # means agree within 1.5% at 64 and 1024 spp (0.1415 vs 0.1398, 0.1408 vs
+    # 0.1387); the clamped ones only close slowly (0.120 vs 0.131 at 256 spp).
+    # Media checked by rendering in test_luxcore_media.py.)
+    # (luxcore/simple-mat__simple-mat: Mitsuba 8% brighter clamped at 16 spp,
+    # mostly the same clamping effect: unclamped and away from the emitters
+    # Mitsuba is 1% darker at 16 spp, 4.6% darker at 1024 spp. Its mix of null
+    # and a matte by the png's alpha is converted as LuxCore defines it;
+    # LuxCore renders that mix darker than its definition where alpha is
+    # between 0 and 1: test_alpha_channel_mix_amount_half_renders_like_luxcore.)
 }
 
 
@@ -113,6 +111,22 @@ def luxcore_rows():
             marks.append(pytest.mark.xfail(reason=LUXCORE_TO_MITSUBA_GAPS[row["path"]], strict=False))
         out.append(pytest.param(row, marks=marks, id=p.id))
     return out
+
+
+def emitters_seen(scene, tmp_path) -> np.ndarray:
+    """Where an emitter is seen directly (Mitsuba with max_depth 1 shows
+    nothing else), widened by a pixel for the pixel filter and LuxCore's
+    one-row shift; rows as in `align_to_pbrt`'s second image."""
+    s = small(scene, WIDTH, 4)
+    s.options.integrator.max_depth = 0
+    out = sceneport.write(s, tmp_path / "mi-emitters", "mitsuba-3")
+    lit = render_mitsuba(out.main_file, tmp_path / "emitters.npy", 4).max(-1) > 0
+    grown = lit.copy()
+    grown[1:] |= lit[:-1]
+    grown[:-1] |= lit[1:]
+    grown[:, 1:] |= lit[:, :-1]
+    grown[:, :-1] |= lit[:, 1:]
+    return grown[:-1]
 
 
 @pytest.mark.render
@@ -140,9 +154,207 @@ def test_luxcore_scene_in_mitsuba3_renders_like_luxcore(row, tmp_path):
           f"mean LuxCore {c(lux_a).mean((0, 1)).round(4)} Mitsuba {c(mi_img).mean((0, 1)).round(4)}")
     assert err <= 2.5 * noise + 3e-3
     # brightness: the mean luminance, within 5%, or 15% where the Mitsuba
-    # writer announced an approximation (e.g. LuxCore glossy2 as roughplastic)
-    lum = lambda a: float((c(a).reshape(-1, 3) @ [0.2126, 0.7152, 0.0722]).mean())  # noqa: E731
-    shift = abs(lum(mi_img) - lum(lux_a)) / lum(lux_a)
+    # writer announced an approximation (e.g. LuxCore glossy2 as roughplastic).
+    # Unclamped, over the pixels that see no emitter: the mean of a clamped
+    # image depends on the noise, and LuxCore's is the noisier (media__media:
+    # clamped means 0.118 vs 0.144 at 16 spp, 0.120 vs 0.131 at 256 spp, while
+    # the unclamped means agree within 1.5% at 64 and 1024 spp)
+    no_emitter = ~emitters_seen(scene, tmp_path)
+    lum = lambda a: float((a[no_emitter] @ [0.2126, 0.7152, 0.0722]).mean())  # noqa: E731
+    # Caustics make that mean noisy: the two LuxCore seeds say by how much.
+    lux_al, mi_al = align_to_pbrt(lux_a, mi_img)
+    shift = abs(lum(mi_al) - lum(lux_al)) / lum(lux_al)
+    seed_shift = abs(lum(align_to_pbrt(lux_b, mi_img)[0]) - lum(lux_al)) / lum(lux_al)
     approximated = [d.message for d in out.diagnostics if d.code == "approximated" and d.severity == "warning"]
-    print(f"  mean shift {shift:.3f}; approximations: {approximated}")
-    assert shift <= (0.15 if approximated else 0.05)
+    print(f"  mean shift {shift:.3f} (seed to seed {seed_shift:.3f}); approximations: {approximated}")
+    assert shift <= (0.15 if approximated else 0.05) + 2 * seed_shift
+
+
+# A card whose material is LuxCore's mix of `null` and a textured matte, the
+# amount being the alpha channel of an RGBA png (as luxcore/simple-mat), in
+# front of a grey wall: three bands of alpha 0, 128 and 255.
+_ALPHA_SCN = """scene.camera.lookat.orig = 0 -5 1
+scene.camera.lookat.target = 0 0 1
+scene.camera.up = 0 0 1
+scene.camera.fieldofview = 40
+scene.textures.col.type = imagemap
+scene.textures.col.file = rgba.png
+scene.textures.alp.type = imagemap
+scene.textures.alp.file = rgba.png
+scene.textures.alp.channel = alpha
+scene.materials.nullmat.type = null
+scene.materials.tex.type = matte
+scene.materials.tex.kd = col
+scene.materials.mix.type = mix
+scene.materials.mix.amount = alp
+scene.materials.mix.material1 = nullmat
+scene.materials.mix.material2 = tex
+scene.materials.wall.type = matte
+scene.materials.wall.kd = 0.5 0.5 0.5
+scene.materials.light.type = matte
+scene.materials.light.kd = 0 0 0
+scene.materials.light.emission = 5 5 5
+scene.shapes.card.type = inlinedmesh
+scene.shapes.card.vertices = -1 0 0  1 0 0  1 0 2  -1 0 2
+scene.shapes.card.faces = 0 1 2  0 2 3
+scene.shapes.card.uvs = 0 1  1 1  1 0  0 0
+scene.objects.card.shape = card
+scene.objects.card.material = mix
+scene.shapes.wall.type = inlinedmesh
+scene.shapes.wall.vertices = -4 2 -3  4 2 -3  4 2 5  -4 2 5
+scene.shapes.wall.faces = 0 1 2  0 2 3
+scene.objects.wall.shape = wall
+scene.objects.wall.material = wall
+scene.shapes.light.type = inlinedmesh
+scene.shapes.light.vertices = -1.5 -3 3.5  1.5 -3 3.5  1.5 -2 3.5  -1.5 -2 3.5
+scene.shapes.light.faces = 0 2 1  0 3 2
+scene.objects.light.shape = light
+scene.objects.light.material = light
+"""
+
+
+def _alpha_bands(tmp_path, spp=64):
+    """Mean red of the middle of each alpha band (0, 128, 255), LuxCore and
+    Mitsuba 3, rendered from the same LuxCore file."""
+    from PIL import Image
+    if importlib.util.find_spec("mitsuba") is None:
+        pytest.skip("mitsuba not installed")
+    lux = require_pyluxcore()
+    rgba = np.zeros((6, 6, 4), np.uint8)
+    rgba[..., :3] = (200, 100, 50)
+    rgba[..., 3] = [0, 0, 128, 128, 255, 255]
+    Image.fromarray(rgba, "RGBA").save(tmp_path / "rgba.png")
+    (tmp_path / "a.scn").write_text(_ALPHA_SCN)
+    (tmp_path / "a.cfg").write_text("scene.file = a.scn\nfilm.width = 32\nfilm.height = 24\n"
+                                    + "".join(f"path.pathdepth.{k} = 8\n" for k in ("total", "diffuse", "glossy",
+                                                                                   "specular")))
+    lux_img = lux.render(str(tmp_path / "a.cfg"), spp=spp, seed=1).image
+    out = sceneport.write(sceneport.read(tmp_path / "a.cfg"), tmp_path / "mi", "mitsuba-3")
+    mi_img = render_mitsuba(out.main_file, tmp_path / "mi.npy", spp)
+    a, b = align_to_pbrt(lux_img, mi_img)
+    # the card spans columns 7-24 at rows 3-20: two columns in the middle of each band
+    bands = [(9, 11), (15, 17), (21, 23)]
+    return ([float(a[5:18, c0:c1, 0].mean()) for c0, c1 in bands],
+            [float(b[5:18, c0:c1, 0].mean()) for c0, c1 in bands])
+
+
+@pytest.mark.render
+def test_alpha_channel_mix_amount_ends_render_like_luxcore(tmp_path):
+    """LuxCore reads a float texture's `channel alpha` as the stored alpha
+    byte / 255, without its gamma (slg/imagemap/imagemap.h: the u_char
+    4-channel ReverseGammaCorrection skips c[3]; imagemap.cpp SelectChannel
+    picks it after), and `mix` amount weights material2
+    (slg/materials/mixmat.cpp): the cut-out (alpha 0) shows the wall, alpha
+    255 the card, as in the Mitsuba 3 conversion (blendbsdf weight = alpha).
+    Measured (64 spp, red, alpha 0 / 0.5 / 1): LuxCore 0.0312, 0.0395,
+    0.0957; Mitsuba 0.0310, 0.0656, 0.0962. With the wall at 0.031 behind,
+    LuxCore's half-alpha card reflects 0.048, Mitsuba's 0.100: alpha^2 against
+    alpha (the next test)."""
+    lux, mi = _alpha_bands(tmp_path)
+    print("LuxCore", np.round(lux, 4), "Mitsuba", np.round(mi, 4))
+    assert lux[2] > 1.5 * lux[0]  # the card shows where alpha is 1, the wall where it is 0
+    assert abs(lux[0] / mi[0] - 1) <= 0.08 and abs(lux[2] / mi[2] - 1) <= 0.08
+    # the reader says that LuxCore renders alpha between 0 and 1 darker (next test)
+    said = [d for d in sceneport.read(tmp_path / "a.cfg").diagnostics if "mix with null darker" in d.message]
+    assert len(said) == 1
+
+
+@pytest.mark.render
+@pytest.mark.xfail(strict=False, reason="LuxCore's own bias: where alpha is 0.5 it lights the card as alpha^2 "
+                   "(it passes through with probability 1 - alpha, then its light sampling evaluates the whole mix, "
+                   "alpha x matte, again: slg/scene/scene.cpp Intersect, slg/materials/mixmat.cpp Evaluate; its "
+                   "bsdf sampling, which reuses the pass-through number, picks the matte always and is not "
+                   "darkened): red 0.040 vs Mitsuba 0.066 (alpha x matte, the mix's definition)")
+def test_alpha_channel_mix_amount_half_renders_like_luxcore(tmp_path):
+    lux, mi = _alpha_bands(tmp_path)
+    print("LuxCore", np.round(lux, 4), "Mitsuba", np.round(mi, 4))
+    assert abs(lux[1] / mi[1] - 1) <= 0.08
+
+
+@pytest.mark.render
+def test_tungsten_cornell_box_lights_alike_in_luxcore_and_mitsuba(tmp_path):
+    """tungsten/cornell-box converted to LuxCore rendered 7-9% darker than
+    converted to Mitsuba 3 in docs/verify (clamped means). All of it is the
+    light's own pixels: the light is a quad on the ceiling seen almost
+    edge-on (under a pixel row high at 48 px), which LuxCore (box filter
+    0.5, forced by verify/luxcore.py) draws
+    in one row and Mitsuba (the scene's tent filter) spreads over three,
+    and clamping at 1 keeps more of the spread one. Away from the light the
+    emission agrees: measured (48 px, 64 spp) 0.994 clamped and unclamped,
+    1.001 at 256 spp."""
+    if importlib.util.find_spec("mitsuba") is None:
+        pytest.skip("mitsuba not installed")
+    require_pyluxcore()
+    rows = [r for r in corpus_entries("tungsten") if r["path"] == "tungsten/cornell-box"]
+    if not rows:
+        pytest.skip(f"tungsten/cornell-box not found in the corpus at {CORPUS}")
+    scene = small(sceneport.read(entry_path(rows[0])), WIDTH, SPP)
+    lux_a, _ = render_luxcore(scene, tmp_path / "lux-a", WIDTH, SPP, seed=1)
+    lux_b, _ = render_luxcore(scene, tmp_path / "lux-b", WIDTH, SPP, seed=2)
+    out = sceneport.write(scene, tmp_path / "mi", "mitsuba-3")
+    mi_img = render_mitsuba(out.main_file, tmp_path / "mi.npy", SPP)
+    no_emitter = ~emitters_seen(scene, tmp_path)
+    assert no_emitter.mean() > 0.9
+    lum = lambda a: float((np.minimum(a, 1.0)[no_emitter] @ [0.2126, 0.7152, 0.0722]).mean())  # noqa: E731
+    lux_al, mi_al = align_to_pbrt(lux_a, mi_img)
+    seed_shift = abs(lum(align_to_pbrt(lux_b, mi_img)[0]) / lum(lux_al) - 1)
+    print(f"away from the light: LuxCore {lum(lux_al):.4f} Mitsuba {lum(mi_al):.4f} (seeds {seed_shift:.3f})")
+    assert abs(lum(mi_al) / lum(lux_al) - 1) <= 0.03 + 2 * seed_shift
+
+
+_POWERED = {
+    "area": """scene.materials.l.type = matte
+scene.materials.l.kd = 0 0 0
+scene.materials.l.emission = 1 0.5 0.25
+scene.materials.l.emission.gain = 2 2 2
+scene.materials.l.emission.power = 50
+scene.materials.l.emission.efficiency = 1
+scene.shapes.q.type = inlinedmesh
+scene.shapes.q.vertices = 0.5 -0.1 1  0.7 -0.1 1  0.7 0.1 1  0.5 0.1 1
+scene.shapes.q.faces = 0 2 1  0 3 2
+scene.objects.q.shape = q
+scene.objects.q.material = l
+""",
+    "point": """scene.lights.l.type = point
+scene.lights.l.position = 0.6 0 1
+scene.lights.l.color = 1 0.5 0.25
+scene.lights.l.gain = 2 2 2
+scene.lights.l.power = 50
+scene.lights.l.efficiency = 1
+""",
+    "spot": """scene.lights.l.type = spot
+scene.lights.l.position = 0.6 0 1
+scene.lights.l.target = 0 0 0
+scene.lights.l.coneangle = 40
+scene.lights.l.conedeltaangle = 5
+scene.lights.l.color = 1 0.5 0.25
+scene.lights.l.gain = 2 2 2
+scene.lights.l.power = 50
+scene.lights.l.efficiency = 1
+""",
+}
+
+
+@pytest.mark.render
+@pytest.mark.parametrize("kind", sorted(_POWERED))
+def test_power_specified_luxcore_light_keeps_its_brightness(kind, tmp_path):
+    """A LuxCore emitter given by power emits colour*gain*P*eff/(Y(colour)*k)
+    (slg/materials/material.cpp, slg/lights/pointlight.cpp, spotlight.cpp);
+    pbrt-v4's (canonical) power has no 1/Y. Before, the gain was lost
+    (LuxCore -> LuxCore 0.5x) and Mitsuba was 0.047x (point), 0.57x (spot),
+    0.59x (area). Measured now (16 px, 64 spp): LuxCore rewritten within
+    0.1%, Mitsuba +0.3% (point), -4% (spot: its linear falloff), +0.4% (area)."""
+    from test_luxcore_helpers import GREY_PLANE_SCN
+    if importlib.util.find_spec("mitsuba") is None:
+        pytest.skip("mitsuba not installed")
+    lux = require_pyluxcore()
+    (tmp_path / "p.scn").write_text(GREY_PLANE_SCN + _POWERED[kind])
+    (tmp_path / "p.cfg").write_text("scene.file = p.scn\nfilm.width = 16\nfilm.height = 16\n")
+    original = lux.render(str(tmp_path / "p.cfg"), spp=64, seed=1).image.mean()
+    scene = sceneport.read(tmp_path / "p.cfg")
+    scene.options.sampler.spp = 64
+    rewritten = lux.render(sceneport.write(scene, tmp_path / "lux", "luxcore").main_file, spp=64, seed=1).image.mean()
+    mi = render_mitsuba(sceneport.write(scene, tmp_path / "mi", "mitsuba-3").main_file, tmp_path / "mi.npy", 64).mean()
+    print(f"{kind}: LuxCore {original:.4f}, rewritten {rewritten:.4f}, Mitsuba {mi:.4f}")
+    assert abs(rewritten / original - 1) <= 0.02
+    assert abs(mi / original - 1) <= (0.08 if kind == "spot" else 0.03)

@@ -32,8 +32,21 @@ KNOWN_GAPS = {
     # test_tessellated_sphere_light_lights_the_floor)
     # was 4.4x noise, mean 0.117: LuxCore's single scattering (now written
     # as multiscattering 1, test_scattering_medium_in_luxcore_scatters_multiply)
-    "bitterli/volumetric-caustic.pbrt-v4": "0.94x noise but mean 0.250 vs 0.316: a caustic through glass into a "
-                                           "medium, which a 16-spp path tracer does not find (pbrt used bdpt)",
+    # Measured (48 px, clamped means): LuxCore 0.255 at 16 spp, 0.277 at 256,
+    # 0.280 at 1024; the same conversion to Mitsuba 3 volpath 0.278, 0.286,
+    # 0.292; the reference (pbrt-v4 bdpt, 128 spp) 0.316-0.322. Both path
+    # tracers agree and converge 9-12% below bdpt: the light is a 5x4 mm quad
+    # above a glass sphere in the medium, whose caustic (light, glass, medium
+    # or floor) a path tracer reaches only by hitting that quad through the
+    # glass. The rest at 16 spp is LuxCore's noisier estimate losing more to
+    # the clamp. Unclamped: LuxCore 0.333 (16 spp), 0.344 (1024), reference
+    # 0.380; Mitsuba 0.346 at 256 spp but 0.457 at 1024 (one caustic path
+    # found). LuxCore's own BIDIRCPU on the same .cfg (256 spp, box filter)
+    # finds the caustic and overshoots: 0.431 unclamped, 0.382 clamped.
+    "bitterli/volumetric-caustic.pbrt-v4": "0.94x noise but mean 0.255 vs 0.322 (16 spp): a path tracer's caustic "
+                                           "(pbrt used bdpt): Mitsuba 3 volpath on the same conversion converges "
+                                           "to 0.292 as LuxCore does to 0.280 (1024 spp); the medium is converted "
+                                           "right (test_luxcore_media.py)",
     "pbrt-v4-scenes/caustic-glass": "2.5x noise, mean 0.113 vs 0.123: the caustic of a spot light through glass "
                                     "cannot be path traced (pbrt used bdpt)",
 }
@@ -263,8 +276,9 @@ Shape "trianglemesh" "integer indices" [ 0 1 2 0 2 3 ] "point3 P" [ -10 -10 0 10
 # one-valued colours on purpose: LuxCore refuses a one-valued Spectrum property
 LIGHTS = {
     "point": 'LightSource "point" "blackbody I" [ 5500 ] "float scale" [ 4 ] "point3 from" [ 0 0 2 ]',
-    "spot": 'LightSource "spot" "spectrum I" [ 400 3 700 3 ] "point3 from" [ 0 0 3 ] "point3 to" [ 0 0 0 ] '
-            '"float coneangle" [ 60 ]',
+    # pbrt-v4 takes a sampled I at luminance 1 (lights.cpp SpotLight::Create), hence the scale
+    "spot": 'LightSource "spot" "spectrum I" [ 400 3 700 3 ] "float scale" [ 3 ] "point3 from" [ 0 0 3 ] '
+            '"point3 to" [ 0 0 0 ] "float coneangle" [ 60 ]',
     "distant": 'LightSource "distant" "blackbody L" [ 6500 ] "point3 from" [ 0 0 1 ] "point3 to" [ 0 0 0 ]',
     "infinite": 'LightSource "infinite" "blackbody L" [ 6500 ]',
 }

@@ -30,7 +30,7 @@ EXPLAINED = [
     (r"materials\['[^']+'\]\.(eta|k)", r"written as RGB|sampled spectrum written as its mean"),
     (r"materials\['[^']+__\w+'\]: only in second|shapes\[\d+\]\.material: '[^']+' != '[^']+__\w+'",
      r"copied as"),
-    (r"shapes\[\d+\]: SubdivisionSurface [\s\S]* != TriangleMesh", r"subdivision surface written as its control mesh"),
+    (r"shapes\[\d+\]: SubdivisionSurface [\s\S]* != TriangleMesh", r"subdivided \d+ levels? as pbrt does"),
     (r"lights\[\d+\]\.(scale|irradiance|intensity|radiance)", r"folded into its colour"),
     (r"lights\[\d+\]\.falloff", r"spot falloff written"),
     (r"options\.filter\.kind", r"pixel filter"),

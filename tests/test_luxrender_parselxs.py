@@ -12,7 +12,11 @@ Fix-ups of ParseLXS's own faults (pyluxcore 2.11.2), applied to every file
 alike, so that a comparison measures the scenes and not the importer:
 - camera properties come out as ``scene.GetCamera().*``: renamed to
   ``scene.camera.*`` (without it LuxCore finds no camera);
-- the Preetham ``sky`` light it makes no longer exists in LuxCore: ``sky2``;
+- the Preetham ``sky`` light it makes no longer exists in LuxCore (slg/
+  lights/skylight.cpp was removed in 2018): ``sky2``, the Hosek-Wilkie sky,
+  a stand-in that is not the same light (measured: a grey floor under
+  LuxRender's Preetham sky is 1.41, 1.31, 1.55x (R, G, B) the one under
+  this sky2; tests/test_luxrender_render.py has the Preetham reference);
 - `with_default_window`: without a ``screenwindow`` LuxCore puts the field of
   view on the longer image axis, LuxRender v1 on the shorter one
   (cameras/perspective.cpp); the option adds LuxRender's default window.

@@ -438,7 +438,12 @@ def test_mirrored_mesh_keeps_mitsubas_emitting_side(tmp_path):
       <shape type="obj"><string name="filename" value="m.obj"/><transform name="to_world"><scale x="-1"/></transform></shape>
       <shape type="obj"><string name="filename" value="m.obj"/></shape>
       <shape type="rectangle"><transform name="to_world"><scale x="-1"/></transform></shape>'''))
-    assert [s.reverse_orientation for s in scene.shapes] == [True, False, False]
+    def side_z(s):  # the canonical normal's z: vertex normals decide when there are some (pbrt)
+        mesh = getattr(s, "mesh", None)
+        n = mesh.normals[0] if mesh is not None and mesh.normals is not None else np.array([0, 0, 1.0])
+        return float((np.linalg.inv(s.transform[:3, :3]).T @ n)[2] * (-1 if s.reverse_orientation else 1))
+    # OBJ's triangle is wound about +z: mirrored, Mitsuba's face (and computed normals) point to -z.
+    assert [np.sign(side_z(s)) for s in scene.shapes] == [-1, 1, 1]
 
 
 @pytest.mark.parametrize("kind", ["obj", "obj-with-normals", "rectangle", "disk", "sphere"])
@@ -468,7 +473,11 @@ def test_emitting_side_matches_a_mitsuba_render(tmp_path, kind, mirrored, flip):
     scene = read(str(path), Diagnostics())
     shape = scene.shapes[0]
     m = shape.transform[:3, :3]
-    normal = np.linalg.inv(m).T @ np.array([0, 0, 1.0]) * (-1 if shape.reverse_orientation else 1)
+    # pbrt's rule: vertex normals, when the mesh has them (the reader computes
+    # Mitsuba's for a normal-less mesh), decide the side; else the winding (+z).
+    mesh = getattr(shape, "mesh", None)
+    n_obj = mesh.normals[0] if mesh is not None and mesh.normals is not None else np.array([0, 0, 1.0])
+    normal = np.linalg.inv(m).T @ n_obj * (-1 if shape.reverse_orientation else 1)
     assert lit == (normal[2] > 0), (lit, normal)
     # ... and written back as Mitsuba 3, it lights the same side.
     import sceneport
@@ -501,9 +510,9 @@ def test_unused_property_is_reported_with_location(tmp_path):
 
 
 def test_known_plugin_without_canonical_meaning_is_kept(tmp_path):
-    scene, d = read_text(tmp_path, v3('<bsdf type="hair" id="h"><float name="eumelanin" value="1.3"/></bsdf>'))
+    scene, d = read_text(tmp_path, v3('<bsdf type="polarizer" id="h"><float name="theta" value="30"/></bsdf>'))
     h = scene.materials["h"]
-    assert isinstance(h, M.Unknown) and h.type == "hair" and h.params == {"float eumelanin": 1.3}
+    assert isinstance(h, M.Unknown) and h.type == "polarizer" and h.params == {"float theta": 30.0}
     assert d.by_code("unknown-type") and not d.by_code("unused-parameter")
 
 

@@ -22,6 +22,8 @@ from modeldiff import diff
 
 # What a difference may be, and the diagnostic (of a write in the chain) that must announce it.
 EXPLAINED = [
+    (r"shapes\[\d+\](: TriangleMesh|\.transform|\.reverse_orientation|\.mesh\.(positions|normals|uvs|indices))",
+     r"is written as Mitsuba's (rectangle|cube)"),
     (r"options\.sampler\.(kind|params)", r"sampler '.*' written as|sampler parameter .* not written"),
     (r"options\.filter\.radius", r"gaussian filter radius|box filter radius|tent filter is isotropic"),
     (r"options\.film\.filename", r"output file name"),
@@ -36,7 +38,7 @@ EXPLAINED = [
     (r"lights\[\d+\]\.falloff", r"spot falloff"),
     (r"lights\[\d+\]\.filename", r"environment map .* resampled from"),
     (r"^shapes: length", r"has no mitsuba-3 shape; not written"),
-    (r"shapes\[\d+\]: SubdivisionSurface", r"written as its control mesh"),
+    (r"shapes\[\d+\]: SubdivisionSurface", r"subdivided \d+ levels? as pbrt does"),
     (r"shapes\[\d+\]\.(transform|radius|height|z_min|z_max)", r"folded into to_world|cylinder from p0 to p1"),
     (r"textures\['[^']+'\]: ScaleTexture", r"baked into"),
     (r"media\['[^']+'\]\.(sigma_a|sigma_s|scale)", r"written as rgb / max"),

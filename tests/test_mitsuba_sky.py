@@ -158,8 +158,11 @@ SKY06 = """<scene version="0.6.0">
 def test_mitsuba06_sky_in_mitsuba3_matches_its_hosek_wilkie_model(tmp_path):
     """0.6 sky.cpp: +y is up in the emitter frame, sunDirection in emitter
     space, default albedo 0.2 (the code's; its doc says 0.15), and its RGB
-    radiance divided by 106.856980 where Mitsuba 3 divides by 106.75026.
-    The expected scene is written by hand from those facts."""
+    radiance ``arhosek_tristim_skymodel_radiance / 106.856980 * scale``
+    where Mitsuba 3 gives the same data ``* sky_scale / 106.75026``
+    (sunsky.h, MI_CIE_Y_NORMALIZATION): the same sky needs sky_scale =
+    scale x 106.75026 / 106.856980. (This factor was inverted before: 0.2%
+    too bright.) The expected scene is written by hand from those facts."""
     d06 = (0.3, 0.81, -0.5)  # 0.6 frame: y up
     src = tmp_path / "sky06.xml"
     src.write_text(SKY06.format(emitters=f'<emitter type="sky"><vector name="sunDirection" x="{d06[0]}" '
@@ -170,7 +173,7 @@ def test_mitsuba06_sky_in_mitsuba3_matches_its_hosek_wilkie_model(tmp_path):
     # the same sky in Mitsuba 3, written by hand: to_world takes +z to +y
     hand = (f'<emitter type="sunsky"><vector name="sun_direction" x="{d06[0]}" y="{d06[1]}" z="{d06[2]}"/>'
             f'<float name="turbidity" value="5"/><float name="albedo" value="0.2"/>'
-            f'<float name="sun_scale" value="0"/><float name="sky_scale" value="{2 * 106.856980 / 106.75026}"/>'
+            f'<float name="sun_scale" value="0"/><float name="sky_scale" value="{2 * 106.75026 / 106.856980}"/>'
             '<transform name="to_world"><rotate x="1" angle="-90"/></transform></emitter>\n')
     _, expected = environment(xml3(tmp_path, hand, "hand.xml"))
     rot = np.array([[1, 0, 0], [0, 0, 1], [0, -1, 0]], float)  # z-up directions to y-up
@@ -246,3 +249,74 @@ def test_mitsuba06_sky_options_survive_a_06_round_trip(tmp_path):
     back = sceneport.read(out.main_file)
     for light in back.lights:
         assert light.params == {"extend": True, "resolution": 256, "sun_radius_scale": 2.0, "stretch": 1.5}
+
+
+def _mitsuba06_sun_rgb(theta, turbidity):
+    """Mitsuba 0.6's sun radiance, RGB build (src/emitters/sunsky/sunmodel.h
+    computeSunRadiance, written out here from that file): the solar table
+    (W m^-2 nm^-1 sr^-1) times the Rayleigh, aerosol, ozone, mixed-gas and
+    water-vapour transmittances with Kasten's optical mass in degrees,
+    sampled every 5 nm over 350..800, then Spectrum::fromContinuousSpectrum:
+    the CIE 1931 integrals over 360..830 nm divided by the y-bar integral,
+    and 0.6's own XYZ -> linear Rec. 709 matrix (spectrum.cpp fromXYZ)."""
+    from sceneport.assets import sky as SKY  # the published tables only (Preetham et al., appendix A.1)
+    from sceneport.assets.spectra import cie_xyz
+    lam = np.arange(350.0, 800.5, 5.0)
+    m = 1.0 / (math.cos(theta) + 0.15 * (93.885 - math.degrees(theta)) ** -1.253)
+    beta = 0.04608365822050 * turbidity - 0.04586025928522
+    table = lambda nm, vals: np.interp(lam, nm, vals, left=0.0, right=0.0)
+    k_o, k_g, k_wa = table(SKY._K_O_NM, SKY._K_O), table(SKY._K_G_NM, SKY._K_G), table(SKY._K_WA_NM, SKY._K_WA)
+    sol = table(np.arange(380.0, 751.0, 10.0), SKY._SOL_RADIANCE)
+    um = lam / 1000.0
+    spectrum = (sol * np.exp(-m * 0.008735 * um ** -4.08) * np.exp(-m * beta * um ** -1.3) * np.exp(-m * k_o * 0.35)
+                * np.exp(-1.41 * k_g * m / (1 + 118.93 * k_g * m) ** 0.45)
+                * np.exp(-0.2385 * k_wa * 2.0 * m / (1 + 20.07 * k_wa * 2.0 * m) ** 0.45))
+    grid = np.arange(360.0, 830.01, 0.25)
+    cmf = cie_xyz(grid)
+    s = np.interp(grid, lam, spectrum, left=0.0, right=0.0)
+    xyz = (cmf * s[:, None]).sum(axis=0) / cmf[:, 1].sum()
+    to709 = np.array([[3.240479, -1.537150, -0.498535], [-0.969256, 1.875991, 0.041556],
+                      [0.055648, -0.204043, 1.057311]])
+    return to709 @ xyz
+
+
+def test_mitsuba06_sunsky_in_mitsuba3_has_the_radiance_of_06s_formulas(tmp_path):
+    """A 0.6 sunsky (scale 2, sunScale 3) converted to Mitsuba 3: its sun,
+    baked to a directional light (Mitsuba 3 has no Preetham sun), has
+    0.6's irradiance sunScale x radiance x solid angle of its disk, 2 pi
+    (1 - cos(0.5358/2 degrees)) (sun.cpp: the directional it makes when
+    sunRadiusScale is 0 has exactly that ``irradiance``), with 0.6's
+    radiance computed above; its sky is 0.6's Hosek-Wilkie sky of scale 2
+    (against Mitsuba 3's own sunsky at sky_scale 1 times 106.75026 /
+    106.856980 x 2). Measured: irradiance within 0.2% per channel, sky
+    within 1e-5. Before the fix the sun was 0.977x (the disk ratio
+    inverted) and the sky 1.002x."""
+    d = np.array([0.3, 0.8, -0.5]) / math.sqrt(0.98)  # 0.6 frame: y up; sunsky takes world directions
+    src = tmp_path / "sunsky06.xml"
+    src.write_text(SKY06.format(emitters=f'<emitter type="sunsky"><vector name="sunDirection" x="{d[0]}" '
+                                f'y="{d[1]}" z="{d[2]}"/><float name="turbidity" value="3"/>'
+                                '<float name="scale" value="2"/><float name="sunScale" value="3"/></emitter>'))
+    out = convert(src, tmp_path)
+    loaded = mi.load_file(str(out.main_file))
+    directional = [e for e in loaded.emitters() if not e.is_environment()]
+    assert len(directional) == 1, loaded.emitters()
+    _, irradiance = directional[0].sample_direction(mi.Interaction3f(), mi.Point2f(0.5, 0.5))
+    theta = math.acos(d[1])  # the sun's zenith angle
+    solid_angle = 2 * math.pi * (1 - math.cos(math.radians(0.5358 / 2)))
+    want = 3.0 * _mitsuba06_sun_rgb(theta, 3.0) * solid_angle
+    got = np.asarray(irradiance)
+    print(f"0.6 sun in Mitsuba 3: irradiance {np.round(got, 5)} vs 0.6's {np.round(want, 5)}, "
+          f"ratio {np.round(got / want, 4)}")
+    assert np.allclose(got, want, rtol=0.005)
+    # the sky: Mitsuba 3's sunsky evaluates the same Hosek-Wilkie RGB data
+    _, converted = environment(out.main_file)
+    hand = (f'<emitter type="sunsky"><vector name="sun_direction" x="{d[0]}" y="{d[1]}" z="{d[2]}"/>'
+            '<float name="turbidity" value="3"/><float name="albedo" value="0.2"/>'
+            '<float name="sun_scale" value="0"/><float name="sky_scale" value="1"/>'
+            '<transform name="to_world"><rotate x="1" angle="-90"/></transform></emitter>\n')
+    _, reference = environment(xml3(tmp_path, hand, "reference.xml"))
+    rot = np.array([[1, 0, 0], [0, 0, 1], [0, -1, 0]], float)  # z-up directions to y-up
+    dirs = directions() @ rot.T
+    want_sky = radiance(reference, dirs) * 106.7502593994140625 / 106.856980 * 2.0
+    got_sky = radiance(converted, dirs)
+    assert np.abs(got_sky - want_sky).max() <= 1e-5 * np.abs(want_sky).max()

@@ -480,13 +480,13 @@ def test_mirrored_shape_keeps_its_emitting_side(tmp_path, kind, mirrored, revers
     assert (img.max() > 0.5) == faces_camera, img.max()
 
 
-def test_exact_rectangle_renders_like_the_quad_mesh(tmp_path):
+def test_exact_rectangle_renders_like_the_quad_mesh(tmp_path, monkeypatch):
     """exact_rectangle finds the canonical rectangle of a pbrt-style 2-triangle
-    quad (textured, tilted, scaled, mirrored): that rectangle, written as
-    Mitsuba's, renders as the quad's PLY; a quad that is not a parallelogram
-    or has other uvs is no rectangle. (The writer does not use it yet: see
-    write.py shape(), Mitsuba 3.9's mesh merging.)"""
-    from sceneport.formats.mitsuba.write import _as_primitive, exact_rectangle
+    quad (textured, tilted, scaled, mirrored), and the writer writes it as
+    Mitsuba's rectangle, which renders as the quad's PLY (the writer with
+    the detection switched off); a quad that is not a parallelogram or has
+    other uvs is no rectangle."""
+    from sceneport.formats.mitsuba.write import _Writer, exact_rectangle
     img = np.zeros((4, 4, 3), np.float32)
     img[:2, :2] = (1, 0, 0)  # red top-left: shows whether uv is upright
     img[2:, 2:] = (0, 0, 1)
@@ -498,6 +498,7 @@ def test_exact_rectangle_renders_like_the_quad_mesh(tmp_path):
     assert exact_rectangle(skew) is None
     wrong_uv = MeshData(p, quad_mesh.indices, None, quad_mesh.uvs * 2)  # a repeated texture: no rectangle uv
     assert exact_rectangle(wrong_uv) is None
+    assert exact_rectangle(wrong_uv, ignore_uvs=True) is not None  # for an untextured material
 
     def scene_with(mesh):
         s = lit(base_scene(24, 24, 16))
@@ -507,10 +508,11 @@ def test_exact_rectangle_renders_like_the_quad_mesh(tmp_path):
         s.shapes = [TriangleMesh(mesh=mesh, material="m", transform=np.diag([-1.0, 1, 1, 1]) @ translate(0, 0, 1))]
         return s
 
-    as_rect = scene_with(quad_mesh)
-    as_rect.shapes = [_as_primitive(as_rect.shapes[0], Rectangle, *exact_rectangle(quad_mesh))]
-    rect = write(as_rect, tmp_path, name="rect")
+    rect = write(scene_with(quad_mesh), tmp_path, name="rect")
     assert [sh.get("type") for sh in ET.parse(rect.main_file).getroot().iter("shape")] == ["rectangle"]
+    textured_wrong_uv = write(scene_with(wrong_uv), tmp_path, name="wrong-uv")
+    assert [sh.get("type") for sh in ET.parse(textured_wrong_uv.main_file).getroot().iter("shape")] == ["ply"]
+    monkeypatch.setattr(_Writer, "exact_primitive", lambda self, s: s)
     mesh_out = write(scene_with(quad_mesh), tmp_path, name="mesh")
     assert [sh.get("type") for sh in ET.parse(mesh_out.main_file).getroot().iter("shape")] == ["ply"]
     a = render_mitsuba(rect.main_file, None, 16, seed=1).image
@@ -571,3 +573,180 @@ def test_exact_box_is_found(per_face):
     assert {tuple(c) for c in np.round(corners, 9)} == {tuple(c) for c in np.round(box.positions, 9)}
     assert exact_box(_box_mesh(per_face, inward=True))[1] is True
     assert exact_box(MeshData(box.positions, box.indices[:-1], None, None)) is None
+
+
+def _grid(normals: bool) -> MeshData:
+    """A planar 3x3-vertex grid over [-1,1]^2, wound about +z: a mesh that is
+    no exact rectangle."""
+    x, y = np.meshgrid(np.linspace(-1, 1, 3), np.linspace(-1, 1, 3))
+    pos = np.column_stack([x.ravel(), y.ravel(), np.zeros(9)])
+    idx = np.array([t for i in range(2) for j in range(2)
+                    for t in ((3 * i + j, 3 * i + j + 1, 3 * i + j + 4), (3 * i + j, 3 * i + j + 4, 3 * i + j + 3))])
+    return MeshData(pos, idx, np.tile([0, 0, 1.0], (9, 1)) if normals else None, None)
+
+
+@pytest.mark.parametrize("kind", ["rectangle", "quad-mesh", "flat-mesh", "smooth-mesh", "cube"])
+@pytest.mark.parametrize("mirrored", [False, True])
+@pytest.mark.parametrize("reverse", [False, True])
+def test_media_sides_survive_mirrors_and_reversal(tmp_path, kind, mirrored, reverse):
+    """A null shape with ink (absorbing, sigma_t 0.5) inside, seen from -z
+    against a white environment, written for Mitsuba 3 and rendered: the
+    rays through the centre end in the ink (black) exactly when the
+    canonical side says they go into it: a planar shape whose canonical
+    normal (pbrt's: object +z through the inverse transpose, turned by
+    reverse_orientation) faces the camera, or a reversed (inside-out) cube.
+    Mitsuba takes media from the winding, not the normals: mirrored
+    rectangles and cubes swap them unless the writer compensates."""
+    s = base_scene(8, 8, 4)
+    s.lights = [EnvironmentLight(radiance=1.0)]
+    s.materials = {"null": Interface(name="null")}
+    s.media = {"ink": HomogeneousMedium(name="ink", sigma_a=0.5, sigma_s=0.0)}
+    shape = {"rectangle": Rectangle, "cube": Cube, "quad-mesh": lambda: TriangleMesh(mesh=quad(uvs=False)),
+             "flat-mesh": lambda: TriangleMesh(mesh=_grid(False)),
+             "smooth-mesh": lambda: TriangleMesh(mesh=_grid(True))}[kind]()
+    shape.transform = (np.diag([1.0, 1, -1, 1]) if mirrored else np.eye(4)) @ np.diag([0.8, 0.8, 0.8, 1])
+    shape.reverse_orientation = reverse
+    shape.material = "null"
+    shape.media = MediumInterface(inside="ink", outside=None)
+    s.shapes = [shape]
+    result = write(s, tmp_path)
+    types = [sh.get("type") for sh in ET.parse(result.main_file).getroot().iter("shape")]
+    if kind in ("rectangle", "quad-mesh"):
+        assert types == ["rectangle"]
+    img = render_mitsuba(result.main_file, None, 4, seed=1).image
+    centre = img[3:5, 3:5].mean()
+    assert centre < 0.05 or centre > 0.3, centre
+    if kind == "cube":
+        into_ink = reverse
+    else:
+        normal_z = (-1 if mirrored else 1) * (-1 if reverse else 1)
+        into_ink = normal_z < 0  # faces the camera at -z: the ink (inside) is behind
+    assert (centre < 0.05) == into_ink, centre
+
+
+# ---------------------------------------------------------------- exact primitives, Bitterli's cornell box
+
+from conftest import CORPUS, corpus_entries, entry_path  # noqa: E402
+
+CORNELL = {r["format"]: r for r in corpus_entries("pbrt-v3", "pbrt-v4", "mitsuba-3")
+           if r["same_scene"] == "bitterli/cornell-box" and r["path"].startswith("bitterli/")}
+
+
+def _cornell(fmt: str) -> Path:
+    if fmt not in CORNELL:
+        pytest.skip(f"bitterli/cornell-box ({fmt}) not in the corpus at {CORPUS}")
+    return entry_path(CORNELL[fmt])
+
+
+def _shape_types(path) -> list[str]:
+    return sorted(sh.get("type") for sh in ET.parse(path).getroot().iter("shape"))
+
+
+@pytest.mark.parametrize("fmt", ["pbrt-v3", "pbrt-v4"])
+def test_cornell_box_quads_and_boxes_become_rectangles_and_cubes(tmp_path, monkeypatch, fmt):
+    """Bitterli's cornell box in pbrt (walls, light: 2-triangle quads; boxes:
+    24-vertex meshes) is written for Mitsuba 3 as 6 rectangles and 2 cubes,
+    which Mitsuba 3.9 loads (its mesh merging accepts them: no flip_normals,
+    see write.py shape()) and renders like the same scene written as PLY
+    meshes (the detection switched off), within the seed-to-seed noise."""
+    from sceneport.formats.mitsuba.write import _Writer
+    from sceneport.verify.mitsuba import render_mitsuba
+    scene = sceneport.read(_cornell(fmt))
+    scene.options.film.width, scene.options.film.height, scene.options.film.crop = 32, 32, None
+    prims = write(scene, tmp_path, name="prims")
+    assert _shape_types(prims.main_file) == ["cube"] * 2 + ["rectangle"] * 6
+    a = render_mitsuba(prims.main_file, None, 32, seed=1).image
+    a2 = render_mitsuba(prims.main_file, None, 32, seed=2).image
+    monkeypatch.setattr(_Writer, "exact_primitive", lambda self, s: s)
+    meshes = write(scene, tmp_path, name="meshes")
+    assert _shape_types(meshes.main_file) == ["ply"] * 8
+    b = render_mitsuba(meshes.main_file, None, 32, seed=1).image
+    floor, err = np.abs(a - a2).mean(), np.abs(a - b).mean()
+    print(f"{fmt}: primitives vs meshes {err:.4f}, seed-to-seed {floor:.4f}, means {a.mean():.4f} {b.mean():.4f}")
+    assert a.mean() > 0.05
+    assert err <= 1.5 * floor
+
+
+def test_mitsuba3_cornell_box_through_pbrt_v4_keeps_its_primitives(tmp_path):
+    """Mitsuba 3 rectangle/cube -> pbrt-v4 (triangle meshes) -> Mitsuba 3:
+    rectangles and cubes again, and the same picture within noise."""
+    from sceneport.verify.mitsuba import render_mitsuba
+    src = _cornell("mitsuba-3")
+    before = _shape_types(src)
+    v4 = sceneport.write(sceneport.read(src), tmp_path / "v4", "pbrt-v4")
+    assert "rectangle" not in open(v4.main_file).read()
+    back = write(sceneport.read(v4.main_file), tmp_path, name="back")
+    assert _shape_types(back.main_file) == before and "cube" in before and "rectangle" in before
+    a = render_mitsuba(src, 32, 32, seed=1).image
+    a2 = render_mitsuba(src, 32, 32, seed=2).image
+    b = render_mitsuba(back.main_file, 32, 32, seed=1).image
+    floor, err = np.abs(a - a2).mean(), np.abs(a - b).mean()
+    print(f"original vs round trip {err:.4f}, seed-to-seed {floor:.4f}")
+    assert err <= 1.5 * floor
+
+
+PRIMITIVES_XML = """<scene version="3.0.0">
+<integrator type="path"/>
+<sensor type="perspective"><float name="fov" value="45"/>
+ <transform name="to_world"><lookat origin="0, -6, 2" target="0, 0, 0" up="0, 0, 1"/></transform>
+ <film type="hdrfilm"><integer name="width" value="24"/><integer name="height" value="24"/></film></sensor>
+<bsdf type="diffuse" id="grey"/>
+<bsdf type="diffuse" id="red"><rgb name="reflectance" value="0.8, 0.2, 0.2"/></bsdf>
+<shape type="rectangle"><transform name="to_world"><scale x="3" y="3"/></transform><ref id="grey"/></shape>
+<shape type="rectangle"><transform name="to_world"><scale x="-1"/><rotate x="1" angle="-60"/>
+ <translate z="1" y="1"/></transform><ref id="red"/><boolean name="flip_normals" value="true"/></shape>
+<shape type="cube"><transform name="to_world"><scale x="0.5" y="0.3" z="0.4"/><rotate z="1" angle="30"/>
+ <translate x="1" z="0.4"/></transform><ref id="grey"/></shape>
+<shape type="cube"><transform name="to_world"><scale x="-0.3" y="0.3" z="0.3"/><translate x="-1" z="0.3"/>
+ </transform><ref id="grey"/></shape>
+<shape type="rectangle"><transform name="to_world"><scale value="0.5"/><rotate x="1" angle="180"/>
+ <translate z="3"/></transform><emitter type="area"><rgb name="radiance" value="8"/></emitter></shape>
+</scene>
+"""
+
+
+def test_mitsuba3_primitives_through_pbrt_v4_come_back(tmp_path):
+    """Rectangles (one mirrored and flipped) and cubes (one mirrored) of a
+    Mitsuba 3 scene written here, through pbrt-v4 and back: the same
+    primitives, rendering the same picture within noise. (The flipped
+    rectangle has a bsdf of its own: Mitsuba 3.9 refuses to merge it with
+    unflipped meshes of the same bsdf, measured: "Mesh::merge(): the two
+    meshes are incompatible".)"""
+    from sceneport.verify.mitsuba import render_mitsuba
+    src = tmp_path / "prims.xml"
+    src.write_text(PRIMITIVES_XML)
+    v4 = sceneport.write(sceneport.read(src), tmp_path / "v4", "pbrt-v4")
+    back = write(sceneport.read(v4.main_file), tmp_path, name="back")
+    assert _shape_types(back.main_file) == _shape_types(src)
+    a = render_mitsuba(src, None, 32, seed=1).image
+    a2 = render_mitsuba(src, None, 32, seed=2).image
+    b = render_mitsuba(back.main_file, None, 32, seed=1).image
+    floor, err = np.abs(a - a2).mean(), np.abs(a - b).mean()
+    print(f"original vs round trip {err:.4f}, seed-to-seed {floor:.4f}")
+    assert a.mean() > 0.02
+    assert err <= 1.5 * floor
+
+
+@pytest.mark.parametrize("mirrored", [False, True])
+@pytest.mark.parametrize("reverse", [False, True])
+def test_rectangle_media_sides_read_back_from_mitsuba06(tmp_path, mirrored, reverse):
+    """No Mitsuba 0.6 renderer here: its rectangle is analytic, its normal
+    to_world applied to a Normal (0.6 src/shapes/rectangle.cpp), so unlike
+    Mitsuba 3 a mirrored one keeps its media sides. Written for 0.6 and read
+    back, the ink stays on the canonical side it was on."""
+    s = lit(base_scene(8, 8, 1))
+    s.materials = {"null": Interface(name="null")}
+    s.media = {"ink": HomogeneousMedium(name="ink", sigma_a=0.5, sigma_s=0.0)}
+    rect = Rectangle(transform=np.diag([1.0, 1, -1 if mirrored else 1, 1]), reverse_orientation=reverse,
+                     material="null", media=MediumInterface(inside="ink", outside=None))
+    s.shapes = [rect]
+
+    def ink_behind_normal(shape) -> bool:
+        normal_z = (np.linalg.inv(shape.transform[:3, :3]).T @ [0, 0, 1])[2] * (-1 if shape.reverse_orientation else 1)
+        return (normal_z > 0) == (shape.media.inside == "ink")  # ink on the -normal side, i.e. inside
+
+    back = sceneport.read(write(s, tmp_path, "mitsuba-0.6").main_file).shapes[0]
+    assert isinstance(back, Rectangle)
+    assert ink_behind_normal(back) == ink_behind_normal(rect)
+    text = Path(write(s, tmp_path, "mitsuba-0.6", name="again").main_file).read_text()
+    assert "flipNormals" not in text and "flip_normals" not in text

@@ -220,6 +220,157 @@ def test_small_blocks_give_the_same_mesh(tmp_path, monkeypatch):
     np.testing.assert_allclose(corners(whole, "positions")[0::2, 0], pos[0::4], atol=1e-6)
 
 
+def reference_read(lines):
+    """A plain Python reader of the OBJ subset written by `random_obj`: fan
+    triangulation, relative indices resolved against the elements defined
+    so far, uvs or normals left out when some face lacks them, and one
+    vertex per distinct (p, t, n) triple in order of first use."""
+    P, T, N, faces = [], [], [], []
+    for line in lines:
+        kw, *rest = line.split()
+        if kw in ("v", "vt", "vn"):
+            {"v": P, "vt": T, "vn": N}[kw].append([float(x) for x in rest])
+        elif kw == "f":
+            face = []
+            for c in rest:
+                parts = (c.split("/") + ["", ""])[:3]
+                idx = []
+                for s, defined in zip(parts, (len(P), len(T), len(N))):
+                    i = int(s) if s else None
+                    idx.append(-1 if i is None else (i - 1 if i > 0 else defined + i))
+                face.append(tuple(idx))
+            faces.append(face)
+    tri = [(f[0], f[j + 1], f[j + 2]) for f in faces for j in range(len(f) - 2)]
+    flat = [c for t in tri for c in t]
+    keep_t = all(c[1] >= 0 for c in flat)
+    keep_n = all(c[2] >= 0 for c in flat)
+    triples = [(c[0], c[1] if keep_t else -1, c[2] if keep_n else -1) for c in flat]
+    number = {}
+    for c in triples:
+        number.setdefault(c, len(number))
+    order = list(number)
+    return {"positions": np.array([P[c[0]] for c in order]).reshape(-1, 3),
+            "uvs": np.array([T[c[1]] for c in order]) if keep_t else None,
+            "normals": np.array([N[c[2]] for c in order]) if keep_n else None,
+            "indices": np.array([number[c] for c in triples]).reshape(-1, 3)}
+
+
+def random_obj(rng, n_faces=400, aligned_head=0, some_without_uvs=False):
+    """Lines of a random OBJ file: vertex data interleaved with faces of 3 to
+    6 corners in the form p/t/n, a quarter of them with relative indices.
+    The first `aligned_head` faces use the same index for p, t and n (a file
+    that starts like an aligned one and turns out to need splitting)."""
+    lines = []
+    nv = nt = nn = 0
+    for k in range(n_faces):
+        while nv < 8 or rng.random() < 0.4:
+            lines.append("v %.5f %.5f %.5f" % tuple(rng.random(3)))
+            lines.append("vt %.5f %.5f" % tuple(rng.random(2)))
+            lines.append("vn %.5f %.5f %.5f" % tuple(rng.normal(size=3)))
+            nv, nt, nn = nv + 1, nt + 1, nn + 1
+            if rng.random() < 0.3:  # extra uvs and normals: the counts differ
+                lines.append("vt %.5f %.5f" % tuple(rng.random(2)))
+                nt += 1
+        c = int(rng.integers(3, 7))
+        p = rng.integers(0, nv, c)
+        if k < aligned_head:
+            t = n = p
+        else:
+            t, n = rng.integers(0, min(nt, 12), c), rng.integers(0, nn, c)
+        rel = rng.random() < 0.25
+
+        def ix(i, count):
+            return str(i - count if rel else i + 1)
+
+        if some_without_uvs and k % 500 == 499:  # after some blocks with uvs
+            corners = [f"{ix(a, nv)}//{ix(d, nn)}" for a, d in zip(p, n)]
+        else:
+            corners = [f"{ix(a, nv)}/{ix(b, nt)}/{ix(d, nn)}" for a, b, d in zip(p, t, n)]
+        lines.append("f " + " ".join(corners))
+    return lines
+
+
+@pytest.mark.parametrize("block", [None, 2000])
+@pytest.mark.parametrize("case", ["split", "aligned_head", "some_without_uvs"])
+def test_reindexing_matches_a_reference_reader(tmp_path, monkeypatch, case, block):
+    """The block-by-block re-indexing gives the vertex order (first use) and
+    the indices of a plain reference reader, also when blocks are small (the
+    hash table then grows several times and an aligned start is re-indexed
+    when a later block splits) and when some faces lack uvs (they are then
+    dropped after being used as keys)."""
+    rng = np.random.default_rng({"split": 1, "aligned_head": 2, "some_without_uvs": 3}[case])
+    lines = random_obj(rng, n_faces=3000, aligned_head=1500 if case == "aligned_head" else 0,
+                       some_without_uvs=case == "some_without_uvs")
+    f = write(tmp_path, "random.obj", "\n".join(lines) + "\n")
+    if block:
+        monkeypatch.setattr(objmod, "_BLOCK", block)
+    info = {}
+    m = read_obj(f, info)
+    ref = reference_read(lines)
+    assert info["dropped"] == (["uvs"] if case == "some_without_uvs" else [])
+    assert m["indices"].dtype == np.int32
+    np.testing.assert_array_equal(m["indices"], ref["indices"])
+    for key in ("positions", "uvs", "normals"):
+        if ref[key] is None:
+            assert m[key] is None, key
+        else:
+            np.testing.assert_array_equal(m[key], ref[key], err_msg=key)
+
+
+@pytest.mark.parametrize("spread", [50, 2**20, 2**31 - 2])
+def test_first_use_of_triples_spread_over_the_int32_range(spread):
+    """A block's triples are numbered in order of first use whatever range
+    their indices span (a file of millions of uvs and normals, used in a
+    scattered order: the three columns then do not fit one int64 key as
+    they are, and are ranked first)."""
+    rng = np.random.default_rng(spread % 1000)
+    pool = rng.integers(-1, spread, (300, 3)).astype(np.int32)
+    keys = pool[rng.integers(0, len(pool), 5000)]
+    first, rank = objmod._first_use(keys)
+    number = {}
+    for row in map(tuple, keys.tolist()):
+        number.setdefault(row, len(number))
+    np.testing.assert_array_equal(keys[first], np.array(list(number), np.int32).reshape(-1, 3))
+    np.testing.assert_array_equal(rank, [number[r] for r in map(tuple, keys.tolist())])
+
+
+def test_split_mesh_peak_memory_is_bounded(tmp_path, monkeypatch):
+    """A mesh whose corners need re-indexing is read with a heap peak of at
+    most twice its result arrays plus a per-block allowance (8 blocks of
+    text): the corner triples of the whole file are never held, nor sorted
+    with their int64 temporaries (the reader before this bound peaked at
+    about 200 bytes a triangle above its result, 4 GB for 10M triangles).
+    numpy reports its buffers to tracemalloc."""
+    import tracemalloc
+
+    rng = np.random.default_rng(7)
+    k = 390  # k x k grid: about 300 000 triangles
+    g = np.arange(k * k).reshape(k, k)
+    quads = np.stack([g[:-1, :-1], g[:-1, 1:], g[1:, 1:], g[1:, :-1]], -1).reshape(-1, 4)
+    tri = np.concatenate([quads[:, [0, 1, 2]], quads[:, [0, 2, 3]]], 1).reshape(-1, 3)
+    normal_of = rng.permutation(k * k)  # normals listed in another order: every corner differs
+    pos = rng.random((k * k, 3))
+    corners_ = np.stack([tri, tri, normal_of[tri]], 2).reshape(-1, 9) + 1
+    with open(tmp_path / "split.obj", "w") as f:
+        f.write("".join("v %.5f %.5f %.5f\n" % tuple(r) for r in pos.tolist()))
+        f.write("".join("vt %.5f %.5f\n" % tuple(r) for r in pos[:, :2].tolist()))
+        f.write("".join("vn %.5f %.5f %.5f\n" % tuple(r) for r in pos[np.argsort(normal_of)].tolist()))
+        f.write("".join("f %d/%d/%d %d/%d/%d %d/%d/%d\n" % tuple(r) for r in corners_.tolist()))
+    block = 1 << 20
+    monkeypatch.setattr(objmod, "_BLOCK", block)
+    tracemalloc.start()
+    try:
+        m = read_obj(tmp_path / "split.obj")
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    result = sum(a.nbytes for a in m.values() if isinstance(a, np.ndarray))
+    assert len(m["positions"]) == k * k and len(m["indices"]) == len(tri)
+    np.testing.assert_allclose(corners(m, "normals")[:, 0], pos[np.argsort(normal_of)][normal_of[tri[:, 0]]],
+                               atol=1e-5)
+    assert peak <= 2 * result + 8 * block, (peak / 1e6, result / 1e6)
+
+
 def _ply_round_trip(m, path):
     """read -> write_ply -> read_ply keeps the counts and the exact values."""
     write_ply(path, m["positions"], m["indices"], normals=m["normals"], uvs=m["uvs"], double=True)
@@ -262,6 +413,36 @@ def test_errors_name_file_line_and_column(tmp_path, text, message, line, col):
     assert message in e.value.message
     assert (e.value.loc.file, e.value.loc.line, e.value.loc.col) == (str(f), line, col)
     assert str(e.value).startswith(f"{f}:{line}:{col}: error: ")
+
+
+@pytest.mark.parametrize("text", ["v 0 0 0\nf\n", "v 0 0 0\nf\nf 1 1\n", "v 0 0 0\nvt 0 0\nf 1/1\n"])
+def test_faces_of_fewer_than_three_corners_are_skipped(tmp_path, text):
+    info = {}
+    m = read_obj(write(tmp_path, "short.obj", text), info)
+    assert m["indices"].shape == (0, 3) and len(m["positions"]) == 1
+    assert info["skipped_faces"] == text.count("f")
+
+
+def test_index_out_of_range_in_a_later_block(tmp_path, monkeypatch):
+    """Indices are checked once the whole file is read (a face may use a
+    vertex defined after it); the error names the first bad corner's line
+    even when its block was read long before."""
+    lines = [f"v {i} 0 0" for i in range(200)] + ["vn 0 0 1"]
+    lines += [f"f {i + 1}//1 {i + 2}//1 {i + 3}//1" for i in range(150)]
+    lines += ["f 1//1 2//1 202//1", "f 1//1 2//1 3//2", "f 1//1 2//1 201//1", "v 0 0 0"]
+    f = write(tmp_path, "late.obj", "\n".join(lines) + "\n")
+    monkeypatch.setattr(objmod, "_BLOCK", 256)
+    with pytest.raises(SceneError) as e:
+        read_obj(f)
+    # vertices are checked before normals; 201 is defined by the last line
+    assert "bad vertex index 202: the file defines 201 vertices" in e.value.message
+    assert e.value.loc.line == 352
+    lines[351] = "f 1//1 2//1 3//1"
+    f = write(tmp_path, "late.obj", "\n".join(lines) + "\n")
+    with pytest.raises(SceneError) as e:
+        read_obj(f)
+    assert "bad normal index 2: the file defines 1 normal " in e.value.message
+    assert e.value.loc.line == 353
 
 
 def test_missing_and_empty_file(tmp_path):

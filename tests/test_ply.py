@@ -225,6 +225,23 @@ def test_gzip(tmp_path, fmt):
     assert read_ply_header(f)["elements"][1]["count"] == 2
 
 
+def test_gzip_members_and_padding(tmp_path):
+    """A .ply.gz made of several gzip members with zero padding after them
+    (what `cat a.gz b.gz` and some tools write) reads as the whole file: the
+    size in the last trailer is only that member's, so the buffer grows."""
+    polys = [(0, 1, 2, 3), (1, 4, 2)] * 3000
+    data = ply_bytes("le", [("vertex", [("x", "float"), ("y", "float"), ("z", "float")], POS),
+                            ("face", [("vertex_indices", ("uchar", "int"))], [(p,) for p in polys])])
+    cut = [0, 100, len(data) - 50, len(data)]
+    gz = b"".join(gzip.compress(data[a:b], mtime=0) for a, b in zip(cut, cut[1:])) + bytes(7)
+    f = tmp_path / "members.ply.gz"
+    f.write_bytes(gz)
+    m = read_ply(f)
+    np.testing.assert_array_equal(m["positions"], f32(POS))
+    np.testing.assert_array_equal(m["indices"], fan(polys))
+    assert "corrupt gzip data" in _error(tmp_path, gz[:-7] + b"garbage", "junk.ply", gz=False)
+
+
 def test_crlf_ascii_and_header(tmp_path):
     data = ply_bytes("ascii", [("vertex", [("x", "float"), ("y", "float"), ("z", "float")], POS),
                                ("face", [("vertex_indices", ("uchar", "int"))], [((0, 1, 2, 3),)])],
@@ -382,13 +399,17 @@ def test_large_mixed_ascii(tmp_path):
 # -------------------------------------------------------------------- write
 
 
+def random_mesh(seed: int, n: int, m: int):
+    """float32 positions, normals and uvs of n vertices; m triangles, face ids."""
+    rng = np.random.default_rng(seed)
+    pos = rng.normal(size=(n, 3)).astype(np.float32)
+    nrm = rng.normal(size=(n, 3)).astype(np.float32)
+    uv = rng.random((n, 2)).astype(np.float32)
+    return pos, nrm, uv, rng.integers(0, n, (m, 3)), rng.integers(0, 50, m)
+
+
 def test_write_read_round_trip(tmp_path):
-    rng = np.random.default_rng(3)
-    pos = rng.normal(size=(500, 3)).astype(np.float32)
-    nrm = rng.normal(size=(500, 3)).astype(np.float32)
-    uv = rng.random((500, 2)).astype(np.float32)
-    idx = rng.integers(0, 500, (900, 3))
-    fid = rng.integers(0, 50, 900)
+    pos, nrm, uv, idx, fid = random_mesh(3, 500, 900)
     f = str(tmp_path / "w.ply")
     write_ply(f, pos, idx, normals=nrm, uvs=uv, face_ids=fid, comment="one\ntwo")
     m = read_ply(f)
@@ -412,6 +433,68 @@ def test_write_read_round_trip(tmp_path):
     g = str(tmp_path / "w2.ply")
     write_ply(g, pos, idx, normals=nrm, uvs=uv, face_ids=fid, comment="one\ntwo")
     assert Path(g).read_bytes() == data
+
+
+def test_write_in_blocks(tmp_path, monkeypatch):
+    """Records are made and written a block at a time: with blocks of 7 rows
+    the file has the same bytes as in one block, and reads back exactly
+    (normals, flipped uvs, face ids, plain and gzip)."""
+    from sceneport.assets import ply as plymod
+
+    pos, nrm, uv, idx, fid = random_mesh(5, 100, 61)
+    for name in ("b.ply", "b.ply.gz"):
+        args = (pos, idx)
+        kw = dict(normals=nrm, uvs=uv, face_ids=fid, flip_v=True)
+        monkeypatch.setattr(plymod, "_WRITE_ROWS", 1 << 30)
+        write_ply(str(tmp_path / ("one-" + name)), *args, **kw)
+        monkeypatch.setattr(plymod, "_WRITE_ROWS", 7)
+        write_ply(str(tmp_path / name), *args, **kw)
+        assert (tmp_path / name).read_bytes() == (tmp_path / ("one-" + name)).read_bytes()
+        m = read_ply(tmp_path / name)
+        np.testing.assert_array_equal(m["positions"], pos)
+        np.testing.assert_array_equal(m["normals"], nrm)
+        np.testing.assert_array_equal(m["uvs"], np.stack([uv[:, 0], 1 - uv[:, 1]], 1))
+        np.testing.assert_array_equal(m["indices"], idx)
+        np.testing.assert_array_equal(m["face_ids"], fid)
+
+
+def test_write_and_gzip_read_peak_memory(tmp_path, monkeypatch):
+    """Writing a mesh allocates a block of records, not a second copy of the
+    mesh (blocks of 16384 rows here: about 0.5 MB); reading a .ply.gz holds
+    the inflated bytes and the arrays, never the compressed bytes too (numpy
+    reports its buffers to tracemalloc)."""
+    import tracemalloc
+
+    from sceneport.assets import ply as plymod
+
+    monkeypatch.setattr(plymod, "_WRITE_ROWS", 1 << 14)
+    rng = np.random.default_rng(6)
+    n, m = 400_000, 800_000
+    pos = rng.random((n, 3), np.float32)  # random bits: they compress badly
+    nrm = rng.random((n, 3), np.float32)
+    uv = rng.random((n, 2), np.float32)
+    idx = rng.integers(0, n, (m, 3)).astype(np.int32)
+    plain, f = tmp_path / "big.ply", tmp_path / "big.ply.gz"
+    tracemalloc.start()
+    try:
+        write_ply(str(plain), pos, idx, normals=nrm, uvs=uv, flip_v=True)
+        write_peak = tracemalloc.get_traced_memory()[1]
+        del pos, nrm, uv, idx
+        f.write_bytes(gzip.compress(plain.read_bytes(), 1, mtime=0))  # level 1: faster than write_ply's 9
+        tracemalloc.reset_peak()
+        base = tracemalloc.get_traced_memory()[0]
+        got = read_ply(f)
+        read_peak = tracemalloc.get_traced_memory()[1] - base
+    finally:
+        tracemalloc.stop()
+    mesh_bytes = n * 32 + m * 12
+    assert write_peak < 0.25 * mesh_bytes, write_peak / 1e6  # the records of the whole mesh: 1.0
+    inflated = n * 32 + m * 13
+    arrays = sum(a.nbytes for a in got.values() if isinstance(a, np.ndarray))
+    assert arrays == mesh_bytes
+    compressed = f.stat().st_size
+    assert compressed > 0.5 * inflated  # so that holding it too would break the bound below
+    assert read_peak <= inflated + arrays + 0.2 * compressed, (read_peak / 1e6, inflated / 1e6, compressed / 1e6)
 
 
 def test_write_options(tmp_path):

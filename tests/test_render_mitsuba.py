@@ -82,9 +82,11 @@ REFERENCED = [r for r in corpus_params("pbrt-v4")
 
 # Measured at 64 px / 16 spp (ref downsampled 2x), mean abs diff / noise floor and mean ratio.
 V4_GAPS = {
-    "pbrt-v4-scenes/killeroo-simple": "2.3x noise (in [0, 1]), mean 1.015x: the killeroo's Loop subdivision "
-                                      "surface is written as its control mesh (Mitsuba has no subdivision "
-                                      "shape; the writer does not subdivide yet)",
+    "pbrt-v4-scenes/killeroo-simple": "2.3x noise (in [0, 1]), mean 1.015x, also with pbrt's subdivision "
+                                      "(2.32x with the control mesh before): floor and wall within 1%, the "
+                                      "killeroos 7-11% brighter (pbrt-v4's layered coateddiffuse written as "
+                                      "roughplastic; the same without vertex normals), and the light sphere's "
+                                      "outline (half the difference)",
     "pbrt-v4-scenes/caustic-glass": "6.6x noise (in [0, 1]), mean 0.95x: caustics through the glass at 16 spp "
                                     "(pbrt-v4 used bdpt, Mitsuba 3 has only path), pbrt-v4's layered "
                                     "coateddiffuse floor written as roughplastic, smoothstep spot falloff "

@@ -104,6 +104,26 @@ def test_written_file_reads_in_mitsuba_alike(tmp_path, version):
         np.testing.assert_allclose(read_serialized(f, i)["uvs"][:, 1], 1 - ref["uvs"][:, 1], atol=1e-7)
 
 
+def test_write_in_blocks(tmp_path, monkeypatch):
+    """Arrays are converted and compressed a block of rows at a time: blocks
+    of 5 rows give the bytes of one block, and the file reads back."""
+    from sceneport.assets import serialized as sermod
+
+    shapes = [shape(11, 60, 90, np.float64, colors=True, name="a"), shape(12, 33, 17)]
+    monkeypatch.setattr(sermod, "_WRITE_ROWS", 1 << 30)
+    write_serialized(tmp_path / "one.serialized", shapes)
+    monkeypatch.setattr(sermod, "_WRITE_ROWS", 5)
+    write_serialized(tmp_path / "blocks.serialized", shapes)
+    assert (tmp_path / "blocks.serialized").read_bytes() == (tmp_path / "one.serialized").read_bytes()
+    for i, s in enumerate(shapes):
+        m = read_serialized(tmp_path / "blocks.serialized", i, flip_v=False)
+        for key in ("positions", "normals"):
+            np.testing.assert_array_equal(m[key], s[key], err_msg=key)
+        stored_v = (1 - s["uvs"][:, 1].astype(np.float64)).astype(s["uvs"].dtype)  # Mitsuba's v, written
+        np.testing.assert_array_equal(m["uvs"], np.stack([s["uvs"][:, 0], stored_v], 1))
+        np.testing.assert_array_equal(m["indices"], s["indices"])
+
+
 def test_no_dictionary_walks_the_streams(tmp_path):
     shapes = [shape(7), shape(8, 10, 4)]
     f = tmp_path / "m.serialized"

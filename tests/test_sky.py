@@ -460,8 +460,8 @@ def _paper_luminance(theta, gamma, theta_s, T):
 @pytest.mark.parametrize("turbidity, elevation_deg", [(2.0, 60.0), (3.0, 20.0), (6.0, 45.0), (2.2, 77.7)])
 def test_preetham_baked_map_zenith_luminance_is_the_papers_formula(turbidity, elevation_deg):
     """The zenith row of a baked equirect Preetham sky has the paper's zenith
-    luminance (in canonical units: cd/m^2 / PREETHAM_NITS_PER_UNIT, LuxRender
-    v1's film units) within 1%."""
+    luminance (in canonical units: cd/m^2 / PREETHAM_NITS_PER_UNIT; LuxRender
+    v1's photometric film shows cd/m^2 itself) within 1%."""
     e = math.radians(elevation_deg)
     sun = (math.cos(e) * 0.8, math.cos(e) * -0.6, math.sin(e))
     sky = L.SkyLight(direction=sun, turbidity=turbidity, model="preetham", below_horizon="horizon")
@@ -487,7 +487,8 @@ def test_preetham_sky_luminance_follows_the_perez_distribution():
     for d, y in zip(dirs, got):
         theta = min(math.acos(d[2]), math.pi / 2 - 0.001)
         gamma = math.acos(np.clip(d @ sun, -1, 1))  # from the true direction, as sky.cpp
-        assert y == pytest.approx(_paper_luminance(theta, gamma, theta_s, T), rel=1e-4)
+        # rel 5e-4: LuxRender's film integrates 380..720 nm only, 1e-4 below Y (sky.cpp, spectrumwavelengths.h)
+        assert y == pytest.approx(_paper_luminance(theta, gamma, theta_s, T), rel=5e-4)
     black = SKY.preetham_sky(np.array([[0.0, 0.6, -0.8]]), sun, T, below_horizon="black")
     assert np.all(black == 0)
     # a clear sky is blue at the zenith and brighter around the sun
@@ -569,20 +570,21 @@ def _preetham_plane_prediction(sun, turbidity, gain, albedo=0.5):
 @pytest.mark.render
 @pytest.mark.parametrize("target", ["pbrt-v3", "mitsuba-3"])
 def test_luxrender_sunsky_lights_a_plane_as_luxrender_would(target, tmp_path):
-    """A LuxRender v1 .lxs (a grey plane under sunsky, gain 0.8) converted to
+    """A LuxRender v1 .lxs (a grey plane under sunsky, gain 1e-5) converted to
     pbrt-v3 and rendered by rs_pbrt, and to Mitsuba 3 (a baked envmap and a
     directional light: Mitsuba 3's sunsky is Hosek-Wilkie): the plane's
     brightness is LuxRender's, predicted from sun.cpp and sky.cpp's units
-    (assets/sky.py), within 3% per channel (the bake's 2x2 supersampling, 8-bit
+    (assets/sky.py: LuxRender's film is photometric, gain 1 is canonical
+    scale PREETHAM_NITS_PER_UNIT), within 3% per channel (the bake's 2x2 supersampling, 8-bit
     output of rs_pbrt, noise). Measured: rs_pbrt +0.1% to +0.2%, Mitsuba 3
     -0.05% to -0.24% (256 spp)."""
     sun = _unit([0.5, 0.3, 0.6])
     src = tmp_path / "plane.lxs"
-    src.write_text(_LXS_PLANE.format(sx=sun[0], sy=sun[1], sz=sun[2], gain=0.8, turbidity=3.0))
+    src.write_text(_LXS_PLANE.format(sx=sun[0], sy=sun[1], sz=sun[2], gain=1e-5, turbidity=3.0))
     scene = sceneport.read(src)
     assert sorted(type(x).__name__ for x in scene.lights) == ["SkyLight", "SunLight"]
     assert all(x.model == "preetham" for x in scene.lights)
-    want = _preetham_plane_prediction(sun, 3.0, 0.8)
+    want = _preetham_plane_prediction(sun, 3.0, 1e-5 * SKY.PREETHAM_NITS_PER_UNIT)
     res = sceneport.write(scene, tmp_path / "out", target, renderer="rs_pbrt" if target == "pbrt-v3" else None)
     assert not [d for d in res.diagnostics if d.code == "unsupported"]
     if target == "pbrt-v3":
@@ -643,6 +645,11 @@ def test_corpus_luxrender_sunsky_scenes_light_alike_in_rs_pbrt_and_mitsuba3(name
         _grey_scene(scene)
     sky = next(x for x in scene.lights if isinstance(x, L.SkyLight))
     assert sky.model == "preetham"
+    # LuxRender's film is photometric (a sun of gain 1 gives ~1e5 lux): dimmed
+    # alike in both targets so that rs_pbrt's 8-bit output does not clip
+    for light in scene.lights:
+        if isinstance(light, (L.SunLight, L.SkyLight)):
+            light.scale /= SKY.PREETHAM_NITS_PER_UNIT
     f = scene.options.film
     f.width, f.height, f.crop = 24, 24, None
     scene.options.sampler.kind, scene.options.sampler.spp = "halton", 64
@@ -718,3 +725,35 @@ def test_pbrt_v4_writes_the_preetham_sky_as_an_equal_area_map(tmp_path):
     e = SKY.preetham_sun_irradiance(math.asin(sun[2]), 4.0)
     distant = next(x for x in bake_sky_lights(scene, Diagnostics()).lights if isinstance(x, L.DistantLight))
     assert np.allclose(distant.irradiance.as_tuple(), e) and distant.scale == 0.7
+
+
+def test_preetham_sky_colour_is_luxrenders_daylight_spectrum_through_its_film():
+    """LuxRender v1 (lights/sky.cpp ChromaticityToSpectrum) turns the sky's
+    (x, y) into the CIE daylight spectrum S0 + M1 S1 + M2 S2, scales it to
+    SPD::Y() = Y (683 x the 1 nm y-bar sum over 360..830) and its film
+    integrates 683 x CIE over 380..720 nm (luxrays spectrumwavelengths).
+    Integrated here on a 0.5 nm grid against the CIE tables, through
+    XYZ -> linear sRGB, for skies of several turbidities: our baked
+    radiance has that colour and luminance. Measured: within 3.2e-5
+    relative (the tables' 1 nm vs 0.5 nm sampling); the direct xyY -> sRGB
+    conversion used before differs by up to 0.14% per channel."""
+    from sceneport.assets.spectra import XYZ_TO_SRGB, cie_xyz
+    grid = np.arange(360.0, 830.01, 0.5)
+    cmf = cie_xyz(grid)
+    comps = np.stack([np.interp(grid, np.arange(300.0, 831.0, 10.0), c) for c in SKY._DAYLIGHT_S])
+    film = (grid >= 380) & (grid <= 720)
+    rng = np.random.default_rng(4)
+    for turbidity in (2.0, 4.0, 8.0):
+        sun = _unit([0.3, -0.4, 0.5])
+        d = rng.normal(size=(50, 3))
+        d[:, 2] = np.abs(d[:, 2])
+        d /= np.linalg.norm(d, axis=1)[:, None]
+        x, y, Y = SKY.preetham_sky_xyY(d, sun, turbidity).T
+        den = 0.0241 + 0.2562 * x - 0.7341 * y
+        m1, m2 = (-1.3515 - 1.7703 * x + 5.9114 * y) / den, (0.03 - 31.4424 * x + 30.0717 * y) / den
+        spd = comps[0] + m1[:, None] * comps[1] + m2[:, None] * comps[2]  # (n, wavelengths)
+        spd *= (Y / (683 * (spd @ cmf[:, 1]) * 0.5))[:, None]  # SPD::Y() = Y
+        xyz = 683 * spd[:, film] @ cmf[film] * 0.5
+        want = xyz @ XYZ_TO_SRGB.T / SKY.PREETHAM_NITS_PER_UNIT
+        got = SKY.preetham_sky(d, sun, turbidity)
+        assert np.allclose(got, want, rtol=3e-4), np.abs(got / want - 1).max()

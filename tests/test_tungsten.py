@@ -274,10 +274,11 @@ def test_writer_reports_what_tungsten_cannot_hold(tmp_path):
     from sceneport.scene import lights as Lt
     scene = api.read(write_scene(tmp_path, minimal()))
     scene.lights.append(Lt.DistantLight(name="sun"))
-    scene.shapes.append(S.Curves(points=np.zeros((4, 3))))
+    scene.shapes.append(S.UnknownShape(type="hyperboloid", source_format="pbrt-v4"))
     out = api.write(scene, tmp_path / "out", "tungsten")
     dropped = [d.message for d in out.diagnostics.by_code("dropped")]
-    assert any("DistantLight" in m for m in dropped) and any("Curves" in m for m in dropped)
+    assert any("DistantLight" in m for m in dropped) and any("UnknownShape" in m or "hyperboloid" in m
+                                                              for m in dropped), dropped
 
 
 def test_pbrt_corpus_through_tungsten_renders_alike(tmp_path):

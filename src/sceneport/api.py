@@ -78,7 +78,10 @@ def _main_name(scene: Scene, format: str, name: str | None) -> str:
     stem = "scene"
     if scene.source_files:
         base = os.path.basename(scene.source_files[0])
-        stem = base.split(".")[0] or "scene"
+        if base.lower().endswith(".gz"):
+            base = base[:-3]
+        # only the extension goes: "p-0.5-60.xml" is the scene "p-0.5-60"
+        stem = os.path.splitext(base)[0] or "scene"
     return stem + ext
 
 
@@ -105,6 +108,17 @@ def write(scene: Scene, outdir: str, format: str, *, force: bool = False, name: 
     diags = Diagnostics()
     main = _main_name(scene, format, name)
     try:
+        # The passes are imported only for scenes that need them (start-up time).
+        from .scene.shapes import SubdivisionSurface
+        if fmt.name != "luxcore" and any(getattr(x, "source_format", None) == "luxcore"
+                                         for x in (*scene.materials.values(), *scene.lights)):
+            from .passes.foreign_materials import approximate_foreign  # LuxCore-only materials for other targets
+            scene = approximate_foreign(scene, fmt.name, diags)
+        if any(isinstance(s, SubdivisionSurface) for s in scene.all_shapes()):
+            from .passes.luxcore_subdiv import refine_luxcore_subdivs  # LuxCore's subdiv, as LuxCore refines it
+            scene = refine_luxcore_subdivs(scene, fmt.name, diags)
+            from .passes.subdivide import subdivide_surfaces  # pbrt's triangles where the target has no loopsubdiv
+            scene = subdivide_surfaces(scene, fmt.name, diags)
         if scene.shapes or scene.groups:
             from .passes.meshes import share_meshes  # every writer converts a shared mesh once
             share_meshes(scene, diags)

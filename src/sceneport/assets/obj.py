@@ -48,14 +48,27 @@ corners of different forms ``1/2`` and ``1//3``) raises `SceneError` at
 Speed and memory: the file is memory-mapped and parsed in blocks of about
 8 MB with numpy (line kinds from the first bytes of each line; the numbers
 of each kind parsed with one C-level ``np.fromstring`` call per block, about
-50 MB/s for floats, which bounds the whole reader), so the temporaries are
-a few times the block size and the result arrays are built once (block
-parts are freed as they are concatenated). Corner indices are int32. The
-re-indexing of the split case sorts one int64 key per corner (``np.unique``):
-about 100 bytes per triangle while it runs. Only statements other than
-``v vt vn f`` (groups, materials...) go through Python one line at a time.
-A vectorised fixed-point float parser was tried and was slower than
-``np.fromstring`` (one numpy pass per character column).
+50 MB/s for floats, which bounds the whole reader). Each block's faces are
+triangulated and re-indexed before the next block is read, so the corner
+triples of the file are never held: a block keeps only its triangles, as
+position indices while every corner so far has the same index for all three
+(they are then the result), else as vertex numbers from `_Reindex`, a hash
+table of the unique triples (int32 slots, keys read back from the triples
+of the vertices: 12 bytes a vertex plus 8 to 16 bytes of table, up to twice
+the 12 while it grows). A file that turns out to need re-indexing after
+aligned blocks re-indexes their stored triangles; one whose uvs or normals
+must be dropped after they were used as keys is read again without them
+(rare: some faces without uvs). Peak heap, measured with tracemalloc on a
+generated 10M-triangle OBJ with split vertices (5M vertices): 691 MB for
+520 MB of result arrays (float64 vertices, int32 indices, per-triangle
+material and group), i.e. the result, the vertex arrays as stored while the
+result's are gathered from them (one array at a time), the hash table and
+about 7 times the block size of temporaries. An index out of range is found
+from the largest index of each block, then located by parsing that block
+again. Only statements other than ``v vt vn f`` (groups, materials...) go
+through Python one line at a time. A vectorised fixed-point float parser was
+tried and was slower than ``np.fromstring`` (one numpy pass per character
+column).
 """
 
 from __future__ import annotations
@@ -249,6 +262,14 @@ def read_obj(path, info: dict | None = None) -> dict:
         close_mapped(data)
 
 
+class _Restart(Exception):
+    """Uvs or normals turned out to be dropped after the hash keys used them."""
+
+    def __init__(self, ignore: frozenset):
+        super().__init__()
+        self.ignore = ignore
+
+
 def _read(data, info: dict | None) -> dict:
     if len(data) == 0:
         data = b"\n"
@@ -258,16 +279,92 @@ def _read(data, info: dict | None) -> dict:
         data = re.sub(rb"\\\r?\n", b" ", bytes(data))
     if data.find(b"\n") < 0 and data.find(b"\r") >= 0:  # classic Mac line ends
         data = bytes(data).replace(b"\r", b"\n")
+    ignore = frozenset()
+    while True:
+        try:
+            return _read_blocks(data, info, ignore)
+        except _Restart as r:  # rare: a file with uvs (or normals) on some faces only
+            ignore = r.ignore
+
+
+def _fan(ncorner: np.ndarray):
+    """Corner numbers (within a block) of the fan triangles of its faces,
+    flat, or None when every face is a triangle (corner k of triangle i is
+    then corner 3i + k)."""
+    if np.all(ncorner == 3):
+        return None
+    ntri = np.maximum(ncorner - 2, 0)
+    tri_face = np.repeat(np.arange(len(ncorner)), ntri)
+    j = np.arange(len(tri_face)) - np.repeat(_exclusive(ntri), ntri)
+    c0 = _exclusive(ncorner)[tri_face]
+    return np.stack([c0, c0 + j + 1, c0 + j + 2], 1).ravel()
+
+
+class _Kind:
+    """What the faces so far say about one of the uv or normal indices."""
+
+    def __init__(self, name: str, ignored: bool):
+        self.name = name
+        self.ignored = ignored   # dropped: keys leave it out
+        self.present = False     # some corner has it (one of a skipped face too)
+        self.missing = False     # some corner of a triangle has not
+        self.equal = True        # equal to the position index at every corner
+        self.keyed = False       # a hash key used its values
+
+    def update(self, idx: np.ndarray, p: np.ndarray, used: np.ndarray) -> None:
+        self.present |= bool((idx >= 0).any())
+        self.missing |= bool((used < 0).any())
+        self.equal &= np.array_equal(idx, p)
+
+    @property
+    def dropped(self) -> bool:
+        # only some faces have it: a renderer would otherwise see zeros (see the module doc)
+        return self.present and self.missing
+
+    @property
+    def used(self) -> bool:
+        return self.present and not self.missing and not self.ignored
+
+    def aligned(self) -> bool:
+        """Whether it may still be the position index (the counts aside)."""
+        return not self.used or self.equal
+
+
+def _read_blocks(data, info: dict | None, ignore: frozenset) -> dict:
     unused: dict[str, int] = {}
     skipped = 0
     P, T, N = [], [], []          # per block: value arrays
-    corner_chunks = []            # per block: (p, t, n) int64 arrays of corners, per-face counts
-    face_lines = []               # per block: line numbers of the faces (for errors)
+    tris = []                     # per block: (k, 3) int32 triangles, position indices or vertex numbers
+    ntri_of_face = []             # per block: triangles of each face, when some face is not a triangle
+    face_blocks = []              # per block with faces: what _locate needs, and the largest p, t, n
+    kt, kn = _Kind("uvs", "uvs" in ignore), _Kind("normals", "normals" in ignore)
+    reindex = None                # _Reindex once the vertices must be split
     counts = np.zeros(4, np.int64)  # elements defined so far, by kind (v, vt, vn)
     events = []                   # (face number before which it applies, kind, name)
     materials, groups, mtllibs = [], [], []
     n_faces = 0
     line0 = 1
+
+    def keys_of(p, t, n):
+        """(k, 3) int32 hash keys; -1 for an index that is not used."""
+        keys = np.full((len(p), 3), -1, np.int32)
+        keys[:, 0] = p
+        for col, idx, kind in ((1, t, kt), (2, n, kn)):
+            if kind.used:
+                keys[:, col] = idx
+                kind.keyed = True
+        return keys
+
+    def split_stored():
+        """Switch to re-indexing: the triangles stored so far hold position
+        indices, and their uv and normal indices were equal to them."""
+        nonlocal reindex
+        reindex = _Reindex(int(counts[_V]))
+        for i, tri in enumerate(tris):
+            flat = tri.ravel()
+            tris[i] = reindex.add(keys_of(flat, flat, flat)).reshape(-1, 3)
+            del flat
+
     for a, b in _split_blocks(data, _BLOCK):
         u8 = np.frombuffer(data, np.uint8, b - a, a)
         blk = _Block(u8, line0)
@@ -285,6 +382,7 @@ def _read(data, info: dict | None) -> dict:
                 continue
             buf, ntok = blk.bodies(kind, sel, skip)
             vals = _numbers(buf.tobytes(), np.float64, int(ntok.sum()), what, lines_of(sel))
+            del buf
             lo = 1 if kind == _VT else 3
             short = np.flatnonzero(ntok < lo)
             if len(short):
@@ -308,13 +406,12 @@ def _read(data, info: dict | None) -> dict:
                 i = sel[np.flatnonzero(extra)[0]]
                 raise _Bad("bad normal: more than 3 values", int(lineno[i]), 1)
             store.append(arr)
-        # elements defined before each line, for relative indices
-        before = {k: counts[k] + _exclusive(kinds == k) for k in (_V, _VT, _VN)}
+            del vals, arr
+        counts_at_start = counts.copy()
         for k in (_V, _VT, _VN):
             counts[k] += int(np.sum(kinds == k))
 
         # --- statements other than v vt vn f, one at a time (they are few)
-        fsel = np.flatnonzero(kinds == _F)
         faces_before_line = _exclusive(kinds == _F) + n_faces
         for i in np.flatnonzero(kinds == _OTHER):
             text = blk.text(i).decode("utf-8", "replace")
@@ -332,146 +429,97 @@ def _read(data, info: dict | None) -> dict:
             else:
                 unused[kw] = unused.get(kw, 0) + 1
 
-        # --- faces
-        if len(fsel):
-            p, t, nn, ncorner, flines = _faces(blk, fsel, lineno, {k: v[fsel] for k, v in before.items()})
-            short = ncorner < 3
-            if short.any():
-                skipped += int(short.sum())
-            corner_chunks.append((p, t, nn, ncorner))
-            face_lines.append(flines)
-            n_faces += len(fsel)
+        # --- faces, triangulated and re-indexed block by block
+        face_corners = _block_faces(blk, counts_at_start)
         line0 += len(kinds)
+        if face_corners is None:
+            continue
+        p, t, n, ncorner, _ = face_corners
+        del face_corners
+        largest = [int(x.max()) if len(x) else -1 for x in (p, t, n)]  # faces of no corners: none
+        face_blocks.append((a, b, blk.line0, counts_at_start, *largest))
+        del blk
+        skipped += int(np.count_nonzero(ncorner < 3))
+        n_faces += len(ncorner)
+        corner = _fan(ncorner)  # corners of the triangles, in the order of their first use
+        ntri_of_face.append(len(ncorner) if corner is None else np.maximum(ncorner - 2, 0).astype(np.int32))
+        del ncorner
+        for kind, idx in ((kt, t), (kn, n)):
+            was_keyed = kind.keyed
+            kind.update(idx, p, idx if corner is None else idx[corner])
+            if kind.dropped and not kind.ignored:
+                kind.ignored = True
+                if was_keyed:
+                    raise _Restart(ignore | {kind.name})
+        if corner is not None:
+            p, t, n = p[corner], t[corner], n[corner]
+        del corner
+        if reindex is None and not (kt.aligned() and kn.aligned()):
+            split_stored()
+        if reindex is None:
+            tris.append(p.reshape(-1, 3))  # position indices: may stay as they are
+        else:
+            tris.append(reindex.add(keys_of(p, t, n)).reshape(-1, 3))
+        del p, t, n
 
     positions = _concat_and_free(P) if P else np.zeros((0, 3))
     uvs_all = _concat_and_free(T) if T else None
     normals_all = _concat_and_free(N) if N else None
     nv, nt, nn_ = (len(positions), 0 if uvs_all is None else len(uvs_all),
                    0 if normals_all is None else len(normals_all))
-    if corner_chunks:
-        # one array at a time, each block's part freed as it is copied: the
-        # corners are never held twice
-        columns = [list(c) for c in zip(*corner_chunks)]
-        del corner_chunks
-        p, t, n, ncorner = (_concat_and_free(c) for c in columns)
-        flines = np.concatenate(face_lines)
-    else:
-        p = t = n = np.zeros(0, np.int64)
-        ncorner = flines = np.zeros(0, np.int64)
-    face_of_corner = None
-    for arr, count, what in ((p, nv, "vertex"), (t, nt, "texture coordinate"), (n, nn_, "normal")):
-        bad = (arr >= count) | (arr < -1) if what != "vertex" else (arr >= count) | (arr < 0)
-        if bad.any():
-            k = int(np.flatnonzero(bad)[0])
-            if face_of_corner is None:
-                face_of_corner = np.repeat(np.arange(len(ncorner)), ncorner)
-            plural = {"vertex": "vertices"}.get(what, what + "s") if count != 1 else what
-            raise _Bad(f"bad {what} index {int(arr[k]) + 1}: the file defines {count} {plural} "
-                       "(indices count from 1)",
-                       int(flines[face_of_corner[k]]), 1)
+    for col, count, what in ((4, nv, "vertex"), (5, nt, "texture coordinate"), (6, nn_, "normal")):
+        for fb in face_blocks:
+            if fb[col] >= count:
+                _locate(data, fb, col - 4, count, what)
 
-    # --- triangulate: fan per face, faces with < 3 corners dropped. A mesh of
-    # triangles only (the usual case) needs no corner table: corner k of
-    # triangle i is corner 3i + k.
-    all_tri = bool(np.all(ncorner == 3))
-    if all_tri:
-        corners = tri_face = None
-        used = slice(None)
-    else:
-        ntri = np.maximum(ncorner - 2, 0)
-        tri_face = np.repeat(np.arange(len(ncorner)), ntri)
-        j = np.arange(len(tri_face)) - np.repeat(_exclusive(ntri), ntri)
-        c0 = _exclusive(ncorner)[tri_face]
-        corners = np.stack([c0, c0 + j + 1, c0 + j + 2], 1)  # (m, 3) corner numbers
-        del j, c0
-        used = np.zeros(len(p), bool)
-        used[corners.ravel()] = True
-
-    has_t = bool((t >= 0).any()) if len(t) else False
-    has_n = bool((n >= 0).any()) if len(n) else False
-    dropped = []
-    if has_t and (t[used] < 0).any():
-        dropped.append("uvs")  # some faces without: see the module doc
-        has_t = False
-    if has_n and (n[used] < 0).any():
-        dropped.append("normals")
-        has_n = False
-    aligned = ((not has_t or (nt == nv and np.array_equal(t, p)))
-               and (not has_n or (nn_ == nv and np.array_equal(n, p))))
-    if aligned:
-        vid = p
+    if reindex is None and not ((not kt.used or nt == nv) and (not kn.used or nn_ == nv)):
+        split_stored()
+    indices = _concat_and_free(tris) if tris else np.zeros((0, 3), np.int32)
+    if reindex is None:
         out_p = positions
-        out_t = uvs_all if has_t else None
-        out_n = normals_all if has_n else None
+        out_t = uvs_all if kt.used else None
+        out_n = normals_all if kn.used else None
     else:
-        # unique (p, t, n) triples in order of first use (over used corners)
-        order = None if all_tri else corners.ravel()  # None: every corner, in order
-        zeros = np.zeros(len(p) if all_tri else len(order), np.int32)
-        tt = (t if all_tri else t[order]) if has_t else zeros
-        nn = (n if all_tri else n[order]) if has_n else zeros
-        base_t, base_n = nt + 1, nn_ + 1
-        if nv * base_t * base_n < 2**62:
-            # one int64 key per corner (int64 first: the int32 indices would overflow)
-            key = (p if all_tri else p[order]).astype(np.int64)
-            key *= base_t
-            key += tt
-            key += 1
-            key *= base_n
-            key += nn
-            key += 1
-            del tt, nn
-            _, first, inv = np.unique(key, return_index=True, return_inverse=True)
-        else:
-            key = np.stack([(p if all_tri else p[order]).astype(np.int64), tt.astype(np.int64),
-                            nn.astype(np.int64)], 1)
-            _, first, inv = np.unique(key, axis=0, return_index=True, return_inverse=True)
-        del key
-        vdt = np.int32 if len(first) < 2**31 else np.int64
-        rank = np.empty(len(first), vdt)
-        by_first = np.argsort(first, kind="stable")
-        rank[by_first] = np.arange(len(first), dtype=vdt)
-        if all_tri:
-            new_of_corner = rank[inv.ravel()]
-            src = first[by_first]  # a corner of each new vertex, in new order
-        else:
-            new_of_corner = np.full(len(p), -1, vdt)
-            new_of_corner[order] = rank[inv.ravel()]
-            src = order[first[by_first]]
-        del inv
-        vid = new_of_corner
-        out_p = positions[p[src]]
-        out_t = uvs_all[t[src]] if has_t else None
-        out_n = normals_all[n[src]] if has_n else None
-    nvert = len(out_p)
-    idt = np.int32 if nvert <= 2**31 - 1 else np.int64
-    indices = (vid.reshape(-1, 3) if all_tri else vid[corners]).astype(idt, copy=False)
-    del corners
+        # each array gathered from the first-use triple of its vertices, the
+        # stored array freed before the next one is made
+        src = reindex.src[:reindex.count]
+        del reindex
+        out_p = positions[src[:, 0]]
+        del positions
+        out_t = uvs_all[src[:, 1]] if kt.used else None
+        del uvs_all
+        out_n = normals_all[src[:, 2]] if kn.used else None
+        del normals_all, src
+    idt = np.int32 if len(out_p) <= 2**31 - 1 else np.int64
+    indices = indices.astype(idt, copy=False)
 
-    # --- materials and groups per triangle
-    face_mat = np.full(len(ncorner), -1, np.int32)
-    face_grp = np.full(len(ncorner), -1, np.int32)
-    names = {"m": {}, "g": {}}
-    lists = {"m": materials, "g": groups}
-    for kind, target in (("m", face_mat), ("g", face_grp)):
-        evs = [(at, name) for at, k, name in events if k == kind]
-        if not evs:
-            continue
-        ids = []
-        for _, name in evs:
-            if name not in names[kind]:
-                names[kind][name] = len(lists[kind])
-                lists[kind].append(name)
-            ids.append(names[kind][name])
-        at = np.array([e[0] for e in evs], np.int64)
-        k = np.searchsorted(at, np.arange(len(ncorner)), side="right") - 1
-        target[k >= 0] = np.array(ids, np.int32)[k[k >= 0]]
+    # --- materials and groups per face, then per triangle
+    ntri = None  # triangles of each face, when some face is not one triangle
+    if not all(isinstance(x, int) for x in ntri_of_face):
+        ntri = np.concatenate([np.ones(x, np.int32) if isinstance(x, int) else x for x in ntri_of_face])
+    del ntri_of_face
+    per_tri = {}
+    for kind, names in (("m", materials), ("g", groups)):
+        ids_of = {}
+        starts, ids = [0], [-1]
+        for at, k, name in events:
+            if k != kind:
+                continue
+            if name not in ids_of:
+                ids_of[name] = len(names)
+                names.append(name)
+            starts.append(at)
+            ids.append(ids_of[name])
+        per_face = np.repeat(np.array(ids, np.int32), np.diff(np.append(starts, n_faces)))
+        per_tri[kind] = per_face if ntri is None else np.repeat(per_face, ntri)
     if info is not None:
         info["unused"] = unused
         info["skipped_faces"] = skipped
-        info["dropped"] = dropped
+        info["dropped"] = [k.name for k in (kt, kn) if k.dropped]
     return {"positions": out_p, "indices": indices, "normals": out_n, "uvs": out_t, "face_ids": None,
-            "face_materials": face_mat if all_tri else face_mat[tri_face], "materials": materials,
-            "face_groups": face_grp if all_tri else face_grp[tri_face], "groups": groups, "mtllibs": mtllibs}
+            "face_materials": per_tri["m"], "materials": materials,
+            "face_groups": per_tri["g"], "groups": groups, "mtllibs": mtllibs}
+
 
 
 # corner forms: p, p/t, p/t/n, p//n
@@ -557,6 +605,153 @@ def _faces(blk: _Block, fsel, lineno, before):
     t = resolve(t, has_t, before[_VT], "texture coordinate")
     n = resolve(n, has_n, before[_VN], "normal")
     return p, t, n, ncorner, flines
+
+
+def _block_faces(blk: _Block, counts_at_start: np.ndarray):
+    """The block's faces (see `_faces`), or None when it has none;
+    `counts_at_start`: the v, vt, vn defined before the block."""
+    kinds = blk.kinds
+    fsel = np.flatnonzero(kinds == _F)
+    if not len(fsel):
+        return None
+    lineno = blk.line0 + np.arange(len(kinds))
+    before = {k: (counts_at_start[k] + _exclusive(kinds == k))[fsel] for k in (_V, _VT, _VN)}
+    return _faces(blk, fsel, lineno, before)
+
+
+def _locate(data, face_block, which: int, count: int, what: str):
+    """Raise the error for the first index >= count (of p, t or n: `which`)
+    in a block of faces, parsed again (errors only: the corners of the
+    blocks are not kept)."""
+    a, b, line0, counts_at_start = face_block[:4]
+    p, t, n, ncorner, flines = _block_faces(_Block(np.frombuffer(data, np.uint8, b - a, a), line0),
+                                            counts_at_start)
+    arr = (p, t, n)[which]
+    k = int(np.flatnonzero(arr >= count)[0])
+    face = int(np.searchsorted(np.cumsum(ncorner), k, side="right"))
+    plural = {"vertex": "vertices"}.get(what, what + "s") if count != 1 else what
+    raise _Bad(f"bad {what} index {int(arr[k]) + 1}: the file defines {count} {plural} "
+               "(indices count from 1)", int(flines[face]), 1)
+
+
+# ------------------------------------------------------------------ re-indexing
+
+
+def _first_use(keys: np.ndarray):
+    """The distinct rows of `keys` (k, 3) in order of first use: the row
+    number of each one's first use, and each row's rank among them."""
+    cols = [keys[:, j].astype(np.int64) for j in range(3)]
+    cols = [c - c.min() for c in cols]
+    span = [int(c.max()) + 1 for c in cols]
+    if span[0] * span[1] * span[2] >= 2**62:
+        # columns spread wider than the block: their ranks instead (the same
+        # rows are equal), so that the three fit one int64
+        for j, c in enumerate(cols):
+            if span[j] > len(c):
+                cols[j] = np.unique(c, return_inverse=True)[1].ravel()
+                span[j] = int(cols[j].max()) + 1
+    if span[0] * span[1] * span[2] < 2**62:
+        # one int64 key per row (a block's indices span a small range)
+        packed = cols[0] * (span[1] * span[2])
+        packed += cols[1] * span[2]
+        packed += cols[2]
+        del cols
+        _, first, inv = np.unique(packed, return_index=True, return_inverse=True)
+    else:
+        _, first, inv = np.unique(keys, axis=0, return_index=True, return_inverse=True)
+    by_first = np.argsort(first)
+    rank = np.empty(len(first), np.int32)
+    rank[by_first] = np.arange(len(first), dtype=np.int32)
+    return first[by_first], rank[inv.ravel()]
+
+
+class _Reindex:
+    """Vertex numbers for unique (position, uv, normal) index triples, in
+    order of first use, built block by block (what Mitsuba does with a hash
+    map, mitsuba3 src/shapes/obj.cpp). The table is open addressing with
+    linear probing, at most half full, and holds only int32 vertex numbers:
+    the key of a slot is read back from the triple of its vertex (`src`,
+    which the output arrays are gathered from). Memory: 12 bytes per vertex
+    for `src` (up to twice that while it grows) and 8 to 16 for the table."""
+
+    _GROW = 1 << 20  # rows rehashed at a time when the table grows
+
+    def __init__(self, expected: int):
+        self.bits = max(10, int(2 * max(expected, 1) - 1).bit_length())
+        self.table = np.full(1 << self.bits, -1, np.int32)
+        self.src = np.empty((max(expected, 1024), 3), np.int32)  # (p, t, n) of each vertex
+        self.count = 0
+
+    def _hash(self, keys: np.ndarray) -> np.ndarray:
+        k = keys.astype(np.uint64)  # -1 wraps: a fine key
+        h = k[:, 0] * np.uint64(0x9E3779B97F4A7C15)
+        h += k[:, 1] * np.uint64(0xC2B2AE3D27D4EB4F)
+        h += k[:, 2] * np.uint64(0x165667B19E3779F9)
+        h ^= h >> np.uint64(31)
+        h *= np.uint64(0x9E3779B97F4A7C15)
+        return (h >> np.uint64(64 - self.bits)).astype(np.int64)
+
+    def _find(self, keys: np.ndarray, slot: np.ndarray) -> np.ndarray:
+        """The vertex number of each key, -1 for keys not in the table."""
+        found = np.full(len(keys), -1, np.int32)
+        mask = len(self.table) - 1
+        todo = np.arange(len(keys))
+        while len(todo):
+            v = self.table[slot[todo]]
+            occupied = v >= 0
+            todo, v = todo[occupied], v[occupied]
+            same = (self.src[v] == keys[todo]).all(1)
+            found[todo[same]] = v[same]
+            todo = todo[~same]
+            slot[todo] = (slot[todo] + 1) & mask
+        return found
+
+    def _insert(self, ids: np.ndarray, slot: np.ndarray) -> None:
+        """Put the vertices `ids` (distinct keys, none in the table) in it."""
+        mask = len(self.table) - 1
+        todo = np.arange(len(ids))
+        while len(todo):
+            s = slot[todo]
+            free = self.table[s] < 0
+            claim, s = todo[free], s[free]
+            self.table[s] = ids[claim]  # several claims of one slot: one wins
+            won = self.table[s] == ids[claim]
+            todo = np.concatenate([todo[~free], claim[~won]])
+            slot[todo] = (slot[todo] + 1) & mask
+
+    def _reserve(self, count: int) -> None:
+        if count > len(self.src):
+            src = np.empty((max(count, 2 * len(self.src)), 3), np.int32)
+            src[:self.count] = self.src[:self.count]
+            self.src = src
+        if 2 * count > len(self.table):
+            while 2 * count > (1 << self.bits):
+                self.bits += 1
+            self.table = np.full(1 << self.bits, -1, np.int32)
+            for a in range(0, self.count, self._GROW):
+                ids = np.arange(a, min(a + self._GROW, self.count), dtype=np.int32)
+                self._insert(ids, self._hash(self.src[ids]))
+
+    def add(self, keys: np.ndarray) -> np.ndarray:
+        """Vertex numbers (int32) of the rows of `keys` (k, 3) int32; new
+        triples are numbered in order of first use."""
+        if not len(keys):
+            return np.zeros(0, np.int32)
+        first, rank = _first_use(keys)
+        u = keys[first]
+        del first
+        ids = self._find(u, self._hash(u))
+        new = np.flatnonzero(ids < 0)
+        if len(new):
+            n0, n1 = self.count, self.count + len(new)
+            if n1 > 2**31 - 1:
+                raise _Bad("more than 2^31 - 1 distinct vertices: not supported")
+            self._reserve(n1)
+            ids[new] = np.arange(n0, n1, dtype=np.int32)
+            self.src[n0:n1] = u[new]
+            self.count = n1
+            self._insert(ids[new], self._hash(u[new]))
+        return ids[rank]
 
 
 def _compact(mesh: dict, tri: np.ndarray) -> dict:

@@ -35,7 +35,9 @@ convention is v up, so `read_serialized` returns ``1 - v`` unless
 
 Memory: the file is memory-mapped and each array is inflated straight into
 its final numpy buffer (zlib ``decompressobj`` with ``max_length``), so a large
-mesh is held once, never as a decompressed copy plus the arrays.
+mesh is held once, never as a decompressed copy plus the arrays. Writing
+converts and compresses a block of rows at a time: no converted copy of a
+whole array.
 """
 
 from __future__ import annotations
@@ -57,6 +59,7 @@ SINGLE, DOUBLE = 0x1000, 0x2000
 _KNOWN_FLAGS = HAS_NORMALS | HAS_UVS | HAS_TANGENTS | HAS_COLORS | FACE_NORMALS | SINGLE | DOUBLE
 _CHUNK = 1 << 20  # compressed bytes fed to zlib at a time
 _U32_MAX = 2**32 - 1
+_WRITE_ROWS = 1 << 18  # rows converted and compressed at a time
 
 
 class _Bad(Exception):
@@ -311,17 +314,24 @@ def write_serialized(path, shapes, *, version: int = 4, flip_v: bool = True, lev
                     head += str(s.get("name", "")).encode("utf-8") + b"\0"
                 head += struct.pack("<QQ", n, len(I))
                 f.write(c.compress(head))
-                if UV is not None:
-                    UV = np.array(UV, dtype=np.float64).reshape(-1, 2)
-                    if flip_v:
-                        UV[:, 1] = 1 - UV[:, 1]
-                for a, w in ((P, 3), (N, 3), (UV, 2), (C, 3)):
+                arrays = []
+                for a, w, flip in ((P, 3, False), (N, 3, False), (UV, 2, flip_v), (C, 3, False)):
                     if a is not None:
-                        a = np.ascontiguousarray(np.asarray(a).reshape(-1, w), fdt)
+                        a = np.asarray(a).reshape(-1, w)
                         if len(a) != n:
                             raise SceneError(f"cannot write serialized mesh: {len(a)} values for {n} vertices", loc)
-                        f.write(c.compress(a.view(np.uint8)))
-                f.write(c.compress(np.ascontiguousarray(I, "<u8" if n > _U32_MAX else "<u4").view(np.uint8)))
+                        arrays.append((a, fdt, flip))
+                arrays.append((I, "<u8" if n > _U32_MAX else "<u4", False))
+                # converted and compressed a block of rows at a time (zlib's
+                # output does not depend on how its input is cut): never a
+                # converted copy of a whole array
+                for a, dt, flip in arrays:
+                    for r in range(0, len(a), _WRITE_ROWS):
+                        block = a[r:r + _WRITE_ROWS]
+                        if flip:  # in float64, then stored as `dt`
+                            block = block.astype(np.float64)
+                            block[:, 1] = 1 - block[:, 1]
+                        f.write(c.compress(np.ascontiguousarray(block, dt).view(np.uint8)))
                 f.write(c.flush())
             f.write(np.asarray(offsets, "<u8" if version == 4 else "<u4").tobytes())
             f.write(struct.pack("<I", len(offsets)))

@@ -64,8 +64,13 @@ times 683, ``luxrays/core/color/spd.cpp`` ``SPD::ToXYZ``), so its radiance is
 `preetham_sun_irradiance`'s times PREETHAM_NITS_PER_UNIT times gain (measured
 with pyluxcore 2.11 within 1.6% per channel, tests/test_sky.py).
 
-Not done yet: Mitsuba 0.6's own units for its Hosek-Wilkie ``sky`` and
-Preetham ``sun``; the
+LuxRender v1 (lux lights/sun.cpp, sky.cpp, sky2.cpp) makes the same
+sun, a Preetham sky and a spectral Hosek-Wilkie sky2 in a photometric film:
+its gain 1 is canonical scale PREETHAM_NITS_PER_UNIT for ``sun`` and
+``sky`` and LUXCORE_SKY2_SCALE for ``sky2`` (see Units below).
+Mitsuba 0.6's units: formats/mitsuba/sky.py.
+
+Not done yet: the
 ``sky2`` ``ground`` colour; Mitsuba 3's ``complex_sun`` limb darkening (the
 sun is baked as a delta light, so its profile does not matter to a distant
 light).
@@ -91,7 +96,8 @@ LUXCORE_SKY2_SCALE = 683.0 * 106.7502593994140625
 __all__ = ["hosek_wilkie_sky", "hosek_wilkie_coefficients", "hosek_wilkie_sun_irradiance",
            "sun_solid_angle", "sky_frame", "MI_CIE_Y_NORMALIZATION", "SUN_HALF_APERTURE",
            "LUXCORE_SKY2_SCALE", "preetham_zenith", "preetham_perez", "preetham_sky_xyY", "preetham_sky",
-           "preetham_sun_spectrum", "preetham_sun_irradiance", "PREETHAM_NITS_PER_UNIT", "PREETHAM_MULTIPLIERS"]
+           "preetham_sun_spectrum", "preetham_sun_irradiance", "PREETHAM_NITS_PER_UNIT", "PREETHAM_MULTIPLIERS",
+           "luxrender_sky_xyz"]
 
 
 def _datasets() -> dict[str, np.ndarray]:
@@ -240,15 +246,25 @@ _ZENITH_Y = ((0.00275, -0.00610, 0.00317, 0.0), (-0.04214, 0.08970, -0.04153, 0.
              (0.15346, -0.26756, 0.06670, 0.26688))
 PREETHAM_MULTIPLIERS = ("horizonbrightness", "horizonsize", "sunhalobrightness", "sunhalosize", "backscattering")
 
-# Units. LuxRender v1 turns the sky's Y (cd/m^2: sky.cpp multiplies Y_z by
-# 1000) into a spectrum whose `SPD::Y()` = 683 sum(s ybar) (luxrays
-# core/color/spd.cpp) is Y; its film reads sum(s ybar) / sum(ybar) (the
-# y-bar weighted mean spectral radiance, the unit an RGB light of 1 has).
-# So one canonical unit is 683 x 106.856895 cd/m^2 (sum of the 1 nm CIE 1931
-# y-bar table, 360-830 nm, as luxrays and pbrt tabulate it). This is the
-# same quantity as LUXCORE_SKY2_SCALE, up to the two tables' y-bar sums.
-# Mitsuba 3, pbrt and LuxCore films agree with LuxRender's on a radiance of 1
-# (FORMAT-FACTS, Lights), so these are the canonical units too.
+# Units. The canonical unit of a physical (spectral) sky or sun is Mitsuba's:
+# the y-bar weighted mean of the spectral radiance in W m^-2 sr^-1 nm^-1,
+# sum(s ybar) / sum(ybar) (Mitsuba 0.6 Spectrum::fromContinuousSpectrum; the
+# HW data through Mitsuba 3's MI_CIE_Y_NORMALIZATION), so that an RGB light
+# of 1 and a flat spectrum of 1 W m^-2 sr^-1 nm^-1 light a scene alike.
+# LuxRender v1's film is photometric instead: it adds XYZ = 683 integral(s
+# xbar, ybar, zbar) (luxrays core/color/spectrumwavelengths.cpp: spd_ciex..z
+# carry the factor 683 (720 - 380) / 4 per wavelength sample; color.cpp
+# XYZColor(sw, SWCSpectrum)), while an RGB light of 1 has Y = 1.0000 there
+# (spds/rgbillum.cpp, its basis scaled by 1/77722.484: computed here, XYZ
+# 0.9517 1.0000 1.0857). Its sky's spectrum is normalised to SPD::Y() = Y
+# cd/m^2 (sky.cpp, 683 sum(s ybar), spd.cpp), its sun is the spectrum in
+# W m^-2 sr^-1 nm^-1 (sun.cpp). So a LuxRender v1 sun or sky of gain 1 is
+# the canonical one of scale PREETHAM_NITS_PER_UNIT = 683 x 106.856895 (the
+# sum of the 1 nm CIE 1931 y-bar table, 360-830 nm) = 72983: LuxRender's
+# readers and writers put that factor into `scale` (as LuxCore's do, whose
+# sun is the same, measured: tests/test_sky.py). LuxRender's tone mapping
+# (fleximage `linear` sensitivity/exposure/fstop, `reinhard`, the default
+# `autolinear`) scales the whole image and is not part of a light.
 CIE_Y_SUM_1NM = 106.856895
 PREETHAM_NITS_PER_UNIT = 683.0 * CIE_Y_SUM_1NM
 
@@ -300,21 +316,64 @@ def xyY_to_rgb(xyY: np.ndarray) -> np.ndarray:
     return xyz @ XYZ_TO_SRGB.T
 
 
+# The CIE daylight components S0, S1, S2 (CIE 15, 300..830 nm every 10 nm),
+# which LuxRender v1's sky.cpp ChromaticityToSpectrum mixes (its
+# lights/data/skychroma_spect.h lists them).
+_DAYLIGHT_S = np.array([
+    (0.04, 6.0, 29.6, 55.3, 57.3, 61.8, 61.5, 68.8, 63.4, 65.8, 94.8, 104.8, 105.9, 96.8, 113.9, 125.6, 125.5, 121.3,
+     121.3, 113.5, 113.1, 110.8, 106.5, 108.8, 105.3, 104.4, 100.0, 96.0, 95.1, 89.1, 90.5, 90.3, 88.4, 84.0, 85.1,
+     81.9, 82.6, 84.9, 81.3, 71.9, 74.3, 76.4, 63.3, 71.7, 77.0, 65.2, 47.7, 68.6, 65.0, 66.0, 61.0, 53.3, 58.9, 61.9),
+    (0.02, 4.5, 22.4, 42.0, 40.6, 41.6, 38.0, 42.4, 38.5, 35.0, 43.4, 46.3, 43.9, 37.1, 36.7, 35.9, 32.6, 27.9, 24.3,
+     20.1, 16.2, 13.2, 8.6, 6.1, 4.2, 1.9, 0.0, -1.6, -3.5, -3.5, -5.8, -7.2, -8.6, -9.5, -10.9, -10.7, -12.0, -14.0,
+     -13.6, -12.0, -13.3, -12.9, -10.6, -11.6, -12.2, -10.2, -7.8, -11.2, -10.4, -10.6, -9.7, -8.3, -9.3, -9.8),
+    (0.0, 2.0, 4.0, 8.5, 7.8, 6.7, 5.3, 6.1, 3.0, 1.2, -1.1, -0.5, -0.7, -1.2, -2.6, -2.9, -2.8, -2.6, -2.6, -1.8,
+     -1.5, -1.3, -1.2, -1.0, -0.5, -0.3, 0.0, 0.2, 0.5, 2.1, 3.2, 4.1, 4.7, 5.1, 6.7, 7.3, 8.6, 9.8, 10.2, 8.3, 9.6,
+     8.5, 7.0, 7.6, 8.0, 6.7, 5.2, 7.4, 6.8, 7.0, 6.4, 5.5, 6.1, 6.5)])
+
+
+def _daylight_basis_xyz() -> tuple[np.ndarray, np.ndarray]:
+    """(film XYZ (3 components, 3), SPD::Y() (3,)) of S0, S1, S2, both
+    without the factor 683 (it cancels): the film integrates 380..720 nm
+    (luxrays spectrumwavelengths.h WAVELENGTH_START/END), SPD::Y() sums the
+    1 nm y-bar table over 360..830 (spd.cpp); the SPDs are linear between
+    their 10 nm samples (RegularSPD)."""
+    from .spectra import cie_xyz
+    grid = np.arange(360.0, 830.5, 1.0)
+    lam = np.arange(300.0, 831.0, 10.0)
+    spd = np.stack([np.interp(grid, lam, comp) for comp in _DAYLIGHT_S])  # (3, n)
+    cmf = cie_xyz(grid)
+    film = (grid >= 380.0) & (grid <= 720.0)
+    return spd[:, film] @ cmf[film], spd @ cmf[:, 1]
+
+
+def luxrender_sky_xyz(xyY: np.ndarray) -> np.ndarray:
+    """The film XYZ of LuxRender v1's sky spectrum for chromaticity (x, y)
+    and luminance Y (sky.cpp ChromaticityToSpectrum: S0 + M1 S1 + M2 S2 with
+    the CIE daylight weights of (x, y), divided by its own SPD::Y(), times
+    Y). Its chromaticity is near (x, y) but not (x, y) itself."""
+    x, y, Y = xyY[..., 0], xyY[..., 1], xyY[..., 2]
+    den = 1.0 / (0.0241 + 0.2562 * x - 0.7341 * y)
+    w = np.stack([np.ones_like(x), (-1.3515 - 1.7703 * x + 5.9114 * y) * den,
+                  (0.03 - 31.4424 * x + 30.0717 * y) * den], axis=-1)  # (..., 3): 1, M1, M2
+    film, spd_y = _daylight_basis_xyz()
+    return (w @ film) * (Y / (w @ spd_y))[..., None]
+
+
 def preetham_sky(directions, sun_direction, turbidity: float, multipliers=(1.0,) * 5,
                  below_horizon: str = "horizon") -> np.ndarray:
-    """Sky radiance, linear sRGB in canonical units (cd/m^2 /
-    PREETHAM_NITS_PER_UNIT), for unit `directions` (..., 3), +z up.
-
-    Approximation: LuxRender makes a spectrum of the chromaticity (the CIE
-    daylight basis S0 + M1 S1 + M2 S2, sky.cpp ChromaticityToSpectrum) and
-    the film integrates it; here (x, y, Y) goes to XYZ and sRGB directly.
-    The luminance is the same; the colour equals it on the daylight locus and
-    is close to it off it (not measured: no LuxRender v1 here).
+    """Sky radiance, linear sRGB in canonical units (LuxRender's film value
+    / PREETHAM_NITS_PER_UNIT, see Units), for unit `directions` (..., 3),
+    +z up, with LuxRender v1's colour: its daylight-basis spectrum through
+    its film (`luxrender_sky_xyz`), then XYZ to linear sRGB (an RGB light
+    of LuxRender goes through the same film, so the film's colour space,
+    fleximage `colorspace_*`, tints both alike and is not folded in).
     `below_horizon`: ``"horizon"`` (LuxRender) or ``"black"``."""
     if below_horizon not in ("black", "horizon"):
         raise ValueError(f"below_horizon must be 'black' or 'horizon', not {below_horizon!r}")
+    from .spectra import XYZ_TO_SRGB
     d = np.asarray(directions, dtype=np.float64)
-    rgb = xyY_to_rgb(preetham_sky_xyY(d, sun_direction, turbidity, multipliers)) / PREETHAM_NITS_PER_UNIT
+    xyz = luxrender_sky_xyz(preetham_sky_xyY(d, sun_direction, turbidity, multipliers))
+    rgb = xyz @ XYZ_TO_SRGB.T / PREETHAM_NITS_PER_UNIT
     if below_horizon == "black":
         rgb[d[..., 2] < 0] = 0.0
     return rgb
@@ -370,9 +429,11 @@ def preetham_sun_spectrum(theta_s: float, turbidity: float) -> tuple[np.ndarray,
 
 
 def preetham_sun_irradiance(sun_elevation: float, turbidity: float) -> np.ndarray:
-    """Irradiance (linear sRGB, canonical units = LuxRender v1 film units) of
-    LuxRender's `sun` (gain 1, any relsize) on a surface facing it; zero
-    below the horizon (where the model's optical mass is not defined)."""
+    """Irradiance (linear sRGB, canonical units: the y-bar weighted mean of
+    the spectrum, see Units) of LuxRender's `sun` (any relsize) on a surface
+    facing it; LuxRender v1's and LuxCore's films show it times
+    PREETHAM_NITS_PER_UNIT times gain. Zero below the horizon (where the
+    model's optical mass is not defined)."""
     if sun_elevation <= 0:
         return np.zeros(3)
     from .spectra import XYZ_TO_SRGB, cie_xyz

@@ -15,13 +15,16 @@ target call it", `canonical_name` the other way.
 
 eta/k to RGB. Measured tables: the mitsuba wheel's ``data/ior/<M>.eta.spd``
 and ``.k.spd`` (luxpop.com data, wavelengths in nm). `spectrum_to_rgb`
-does what Mitsuba 3's RGB variants do with their conductor presets
+(kind ``ior``) does what Mitsuba 3's RGB variants do with their conductor presets
 (mitsuba3 src/core/spectrum.cpp ``spectrum_list_to_srgb``, bounded false,
 no illuminant): the table, linearly interpolated, weighted by the CIE 1931
 2-degree colour matching functions over 360-830 nm, scaled so that a
 constant 1 has Y = 1, then XYZ to linear sRGB (Rec. 709, no white-point
 adaptation). An equal-energy weighting of a reflectance-like quantity is an
-approximation (eta and k are not colours); writers say so.
+approximation (eta and k are not colours); writers say so. Reflectances
+are converted under D65 instead (kind ``reflectance``), emission spectra
+like eta/k (kind ``emission``): the one conversion of the project, see
+`spectrum_to_rgb`.
 
 Colour matching functions: Mitsuba's own tabulated CIE 1931 2-degree curves
 (``mitsuba.scalar_rgb.cie1931_xyz``, 1 nm, read once) when mitsuba is
@@ -50,7 +53,7 @@ from ..scene.spectra import blackbody_peak_over_luminance, planck, wyman_xyz
 from .data import HERE as DATA_DIR
 from .data import mitsuba_data_dir
 
-__all__ = ["cie_xyz", "rgb_matching", "spectrum_to_rgb", "read_spd", "measured_eta_k",
+__all__ = ["cie_xyz", "rgb_matching", "spectrum_to_rgb", "SPECTRUM_KINDS", "read_spd", "measured_eta_k",
            "metal_rgb", "normal_reflectance", "preset_for", "canonical_name", "presets",
            "blackbody_factor", "BLACKBODY_NORMALIZATION", "XYZ_TO_SRGB"]
 
@@ -98,14 +101,62 @@ def rgb_matching(wavelengths) -> np.ndarray:
     return cie_xyz(wavelengths) @ XYZ_TO_SRGB.T
 
 
-def spectrum_to_rgb(wavelengths, values, samples: int = 1000) -> tuple[float, float, float]:
-    """Linear sRGB of a tabulated spectrum, equal-energy weighted, a constant
-    1 giving Y = 1 (see the module doc). The table is interpolated linearly
-    and held constant past its ends, as Mitsuba's irregular spectra are
-    clamped."""
+@lru_cache(maxsize=1)
+def _d65_table() -> tuple[np.ndarray, np.ndarray, str]:
+    """The CIE D65 illuminant, relative: Mitsuba's table
+    (``mitsuba.scalar_rgb.cie_d65``) when mitsuba is installed, else Planck's
+    law at D65's correlated colour temperature, 6504 K (its chromaticity is
+    off D65's by 0.005 in y; `spectrum_to_rgb` divides by the illuminant's own
+    RGB, so a grey still stays grey)."""
+    lam = np.arange(CIE_MIN, CIE_MAX + 0.5, 1.0)
+    if mitsuba_data_dir() is not None:
+        try:
+            import mitsuba
+            f = mitsuba.scalar_rgb.cie_d65  # no set_variant: leaves mitsuba's state alone
+            return lam, np.array([float(f(float(v))) for v in lam]), "mitsuba CIE D65 table"
+        except Exception:  # a broken mitsuba install: fall back to Planck
+            pass
+    return lam, planck(lam, 6504.0), "Planck 6504 K"
+
+
+# What a tabulated spectrum stands for decides its RGB (`spectrum_to_rgb`):
+SPECTRUM_KINDS = ("reflectance", "emission", "ior")
+
+
+def spectrum_to_rgb(wavelengths, values, kind: str = "ior", samples: int = 1000) -> tuple[float, float, float]:
+    """Linear sRGB of a tabulated spectrum. The table is interpolated
+    linearly and held constant past its ends.
+
+    - ``reflectance`` (albedos, reflectances, transmittances, medium
+      coefficients): the colour under D65, the white of sRGB, divided by
+      D65's own: a constant c gives (c, c, c). Mitsuba 3's RGB variants do
+      this with every non-emitter spectrum (mitsuba3 src/core/properties.cpp:
+      ``spectrum_list_to_srgb(..., d65 = !emitter)``), and pbrt-v4 renders a
+      reflectance under its RGB lights, which are the colour space's D65
+      illuminant times the RGB (pbrt-v4 util/spectrum.h
+      ``RGBIlluminantSpectrum``): the same colour.
+    - ``emission`` (a light's spectrum): equal-energy weighted, a constant 1
+      giving Y = 1 (properties.cpp: emitters have ``d65`` false; pbrt-v4
+      converts light spectra the same way before its luminance
+      normalisation): a D65-shaped spectrum gives white.
+    - ``ior`` (eta, k): as ``emission``: what Mitsuba 3's RGB variants do to
+      their conductor presets (mitsuba3 include/mitsuba/render/ior.h:
+      ``spectrum_list_to_srgb(..., false, false)``), so that RGB eta/k
+      written for another renderer render as Mitsuba 3 renders the preset.
+      Measured against the spectral Fresnel reflectance under D65 (F0 per
+      channel, tests/test_spectra.py): within 0.055 for Au, 0.028 for Cu,
+      0.015 for Al, 0.053 for Cr.
+    """
+    if kind not in SPECTRUM_KINDS:
+        raise ValueError(f"unknown spectrum kind '{kind}' (one of {', '.join(SPECTRUM_KINDS)})")
     lam = np.linspace(CIE_MIN, CIE_MAX, samples)
     v = np.interp(lam, np.asarray(wavelengths, float), np.asarray(values, float))
     cmf = cie_xyz(lam)
+    if kind == "reflectance":
+        d_lam, d_val, _ = _d65_table()
+        cmf = cmf * np.interp(lam, d_lam, d_val)[:, None]
+        white = XYZ_TO_SRGB @ cmf.sum(axis=0)
+        return tuple(float(c) for c in (XYZ_TO_SRGB @ (cmf * v[:, None]).sum(axis=0)) / white)
     xyz = (cmf * v[:, None]).sum(axis=0) / cmf[:, 1].sum()
     rgb = XYZ_TO_SRGB @ xyz
     return tuple(float(c) for c in rgb)
@@ -216,7 +267,7 @@ def metal_rgb(name: str) -> tuple[tuple[float, float, float], tuple[float, float
     if row["measured"] is None:
         raise SceneError(f"no measured eta/k data for '{name}'")
     w, eta, k = measured_eta_k(row["measured"])
-    return spectrum_to_rgb(w, eta), spectrum_to_rgb(w, k)
+    return spectrum_to_rgb(w, eta, "ior"), spectrum_to_rgb(w, k, "ior")
 
 
 def glass_eta(name: str) -> float | None:

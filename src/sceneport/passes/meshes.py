@@ -26,6 +26,25 @@ from ..scene import shapes as S
 from ..scene.scene import Scene
 
 
+def map_shapes(scene: Scene, convert) -> Scene:
+    """A shallow copy of `scene` whose shapes, top-level and in groups, are
+    `convert(shape)`; the input is not changed."""
+    import copy
+    import dataclasses
+    out = copy.copy(scene)
+    out.shapes = [convert(s) for s in scene.shapes]
+    out.groups = {name: dataclasses.replace(g, shapes=[convert(s) for s in g.shapes])
+                  for name, g in scene.groups.items()}
+    return out
+
+
+def as_triangle_mesh(shape: S.Shape, mesh: S.MeshData) -> S.TriangleMesh:
+    """`mesh` as a TriangleMesh with everything else of `shape` (transform,
+    material, emission, media, name, orientation)."""
+    import dataclasses
+    return S.TriangleMesh(**{f.name: getattr(shape, f.name) for f in dataclasses.fields(S.Shape)}, mesh=mesh)
+
+
 def mesh_key(mesh: S.MeshData) -> tuple:
     if not mesh.loaded and mesh.source_file and mesh.source_format == "ply":
         return ("ply-file", mesh.source_file)

@@ -82,11 +82,19 @@ class GoniometricLight(Light):
 
 @dataclass
 class ProjectionLight(Light):
-    """Projects `filename` along light-space +z with field of view `fov`."""
+    """Projects `filename` along light-space +z with field of view `fov`.
+
+    pbrt's definition (pbrt-v3 lights/projection.cpp): `fov` spans the
+    shorter image axis; the image's top row is at light-space -y, its left
+    column at -x; the intensity toward a texel is ``intensity * scale *
+    image``. `image`, when not None, is that image in memory ((h, w, 3)
+    linear float, row 0 at the top) and replaces `filename` (a reader that
+    had to convert the file, e.g. Mitsuba's projector, passes/projector.py)."""
 
     intensity: Spectrum = 1.0
     filename: str = ""
     fov: float = 45.0
+    image: Any = None
 
 
 @dataclass
@@ -117,9 +125,12 @@ class EnvironmentLight(Light):
 @dataclass
 class SunLight(Light):
     """The sun as seen through the atmosphere. `direction` points toward the
-    sun, world space. `model` is ``"hosek-wilkie"`` (Mitsuba 3, LuxCore sun),
-    ``"preetham"`` (Mitsuba 0.6, LuxRender), with `turbidity`, and a relative
-    `size` of its disk."""
+    sun, world space. `model` is ``"hosek-wilkie"`` (Mitsuba 3),
+    ``"preetham"`` (Mitsuba 0.6, LuxRender, LuxCore), with `turbidity`, and a relative
+    `size` of its disk. Units (sun and sky): the model's radiance as Mitsuba
+    gives it, the y-bar weighted mean of the spectral radiance in
+    W m^-2 sr^-1 nm^-1 as RGB, times `scale`; photometric films (LuxRender
+    v1, LuxCore) put about 72983 into `scale` (assets/sky.py, Units)."""
 
     direction: tuple[float, float, float] = (0.0, 0.0, 1.0)
     turbidity: float = 2.2

@@ -211,6 +211,30 @@ class Subsurface(Material):
 
 
 @dataclass
+class Hair(Material):
+    """A hair fibre: Chiang et al. 2016 with d'Eon's azimuthal terms, in
+    pbrt's parametrisation (pbrt-v3 src/materials/hair.cpp, pbrt-v4 HairBxDF;
+    Mitsuba 3 hair is the same model). Formulas: `formats/hair.py`.
+
+    Absorption is the first set of: `sigma_a` (per unit hair radius),
+    `reflectance` (pbrt ``color``/``reflectance``, turned into sigma_a with
+    `beta_n`), melanin concentrations `eumelanin`/`pheomelanin` (the
+    defaults are pbrt's "brown-ish" 1.3 and 0). `eta` is the fibre's index,
+    `beta_m`/`beta_n` the longitudinal/azimuthal roughness in [0, 1], `alpha`
+    the scale tilt in degrees. pbrt takes the offset across the fibre from
+    the curve's v (h = 2v - 1); Mitsuba 3 computes it from the geometry."""
+
+    sigma_a: Value | None = None
+    reflectance: Value | None = None
+    eumelanin: Value = 1.3
+    pheomelanin: Value = 0.0
+    eta: Value = 1.55
+    beta_m: Value = 0.3
+    beta_n: Value = 0.3
+    alpha: Value = 2.0
+
+
+@dataclass
 class Measured(Material):
     """A measured BSDF file (pbrt-v4 measured, Mitsuba measured)."""
 

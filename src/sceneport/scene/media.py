@@ -42,7 +42,11 @@ class HomogeneousMedium(Medium):
 class GridMedium(Medium):
     """Density on a regular grid spanning the box `p0`-`p1` of medium space;
     `density` is (nz, ny, nx) with x varying fastest in memory, as pbrt
-    writes it; the coefficients are multiplied by it."""
+    writes it; the coefficients are multiplied by it. Sample (x, y, z) sits
+    at the cell centre p0 + ((x, y, z) + 0.5) / (nx, ny, nz) * (p1 - p0),
+    looked up trilinearly (pbrt's SampledGrid, Mitsuba 3's gridvolume);
+    readers of corner-sampled grids (Mitsuba 0.6, LuxCore) convert
+    (formats/mitsuba/read.py, formats/luxcore/densitygrid.py)."""
 
     density: Any = None
     p0: tuple[float, float, float] = (0.0, 0.0, 0.0)

@@ -7,6 +7,10 @@ Conventions:
   area light emits from). A transform with negative determinant flips it too,
   as in pbrt.
 - Mesh uvs use the bottom-left origin of `textures` (v up).
+- A mesh without `normals` is flat-shaded (pbrt's meaning); a reader of a
+  format that smooths such meshes (Mitsuba) stores the normals that renderer
+  computes (assets/normals.py). Given normals decide the side the surface
+  faces (pbrt turns the face normal toward them).
 - Primitives are defined in their object space as pbrt defines them: sphere
   at the origin with `radius`; disk in z = `height`, normal +z; cylinder about
   +z from `z_min` to `z_max`; rectangle [-1,1]^2 in z = 0, normal +z
@@ -166,14 +170,34 @@ class Curves(Shape):
     width1: float = 1.0
     normals: Any = None
     split_depth: int = 3
+    # Many curves in one shape (a hair file): curve i uses control points
+    # points[curve_offsets[i]:curve_offsets[i+1]]; None: all points are one
+    # curve. `normals` (ribbon) then holds each curve's segments + 1 normals
+    # in curve order.
+    curve_offsets: Any = None  # (k + 1,) int64, starts at 0, ends at len(points)
+    # Per control point full width (pbrt's width: a diameter, in object space),
+    # interpolated with the same basis as the points (as Mitsuba's and
+    # Tungsten's radii are); None: width0 -> width1 linearly along each curve.
+    widths: Any = None  # (n,) float64
 
 
 @dataclass
 class SubdivisionSurface(Shape):
-    """Loop subdivision of a control mesh, `levels` times."""
+    """Loop subdivision of a control mesh, `levels` times.
+
+    `rule` names whose Loop subdivision it is: ``"pbrt"`` (pbrt loopsubdiv:
+    Warren's vertex weights, smoothed boundaries, vertices pushed to the
+    limit surface with limit normals; passes/subdivide.py) or
+    ``"luxcore"`` (LuxCore's `subdiv` shape, src/slg/shapes/subdiv.cpp:
+    OpenSubdiv Sdc::SCHEME_LOOP refined uniformly `levels` times, the
+    refined points themselves (no limit projection), every boundary vertex
+    made a sharp corner (weight 10) so that boundaries stay where they are,
+    normals and uvs refined with the points). The two give different
+    surfaces from the same control mesh."""
 
     mesh: MeshData = field(default_factory=MeshData)
     levels: int = 3
+    rule: str = "pbrt"
 
 
 @dataclass

@@ -30,7 +30,10 @@ class UVMapping:
     """How texture coordinates are made: ``uv`` (the shape's, transformed as in
     the module doc), ``spherical``, ``cylindrical`` or ``planar`` (with the
     texture-space transform of the shape's frame in `transform`, and planar
-    axes `v1`, `v2`)."""
+    axes `v1`, `v2`). Solid (3D) textures: ``3d`` looks up
+    ``transform @ p_world``; ``uv3d`` ``transform @ (u, v, 0)`` and ``local3d``
+    ``transform @ p_object`` (LuxCore's uvmapping3d, localmapping3d; see
+    passes/procedural.py)."""
 
     kind: str = "uv"
     su: float = 1.0

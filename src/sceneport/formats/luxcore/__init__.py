@@ -17,7 +17,7 @@ STATUS = {
                  "fresnel textures, n/k), mix, null, mattetranslucent, twosided, disney; others kept as unknown",
     "textures": "imagemap, constfloat1/3, scale, mix, checkerboard2d/3d; procedural ones kept by name",
     "lights": "sky2, sun, infinite, constantinfinite, point, spot, distant, sharpdistant, material emission",
-    "shapes": "PLY and inline meshes, scene.shapes + scene.objects with transformation",
+    "shapes": "PLY and inline meshes, strands (.hair), scene.shapes + scene.objects with transformation",
     "media": "clear, homogeneous; others kept as unknown",
     "not yet": "heterogeneous volumes, the shape modifiers (subdiv, displacement, ...), legacy 1.x lights",
 }

@@ -10,6 +10,7 @@ filmproperties.cpp). Every property the lowering does not read is reported as
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import os
 
@@ -24,7 +25,9 @@ from ...scene import shapes as S
 from ...scene import textures as T
 from ...scene.scene import Scene
 from ...scene.spectra import RGB
+from ...passes import procedural as proc
 from . import props as P
+from . import densitygrid as dg
 from . import semantics as sem
 
 FMT = ("luxcore",)
@@ -69,6 +72,7 @@ class _Reader:
         self.scene = Scene(source_format="luxcore")
         self.dirs: list[str] = []
         self.texture_props: dict[str, str] = {}  # fresnel textures by name -> type
+        self.volume_textures: set[str] = set()  # textures read into grid media
 
     # ---------------------------------------------------------------- files
     def asset(self, name: str, loc: SourceLoc, what: str) -> str:
@@ -220,11 +224,13 @@ class _Reader:
             self.lower_texture(n)
         for n in self.mat_names:
             self.lower_material(n)
-        self.shape_defs: dict[str, tuple] = {}
+        self.shape_defs: dict[str, _ShapeDef] = {}
         for n in self.props.names("scene.shapes."):
             self.shape_defs[n] = self.lower_shape_def(n)
         for n in self.props.names("scene.objects."):
             self.lower_object(n)
+        if self.autofocus:
+            self.resolve_autofocus()
         for n in self.props.names("scene.lights."):
             self.lower_light(n)
         self.lower_legacy_lights()
@@ -378,9 +384,8 @@ class _Reader:
         cam.fov = self.float("scene.camera.fieldofview", 45.0)
         cam.lens_radius = self.float("scene.camera.lensradius", 0.0)
         cam.focus_distance = self.float("scene.camera.focaldistance", 10.0)
-        autofocus = self.bool("scene.camera.autofocus.enable", False)
-        if autofocus:
-            self.approx("scene.camera.autofocus.enable", "camera autofocus is not kept")
+        # resolved once the shapes are read (`autofocus`)
+        self.autofocus = self.bool("scene.camera.autofocus.enable", False)
         near = self.floats("scene.camera.cliphither", 1)
         far = self.floats("scene.camera.clipyon", 1)
         cam.near_clip = None if near is None else near[0]
@@ -403,7 +408,8 @@ class _Reader:
         ior = self.props.get(pre + "ior")
         if ior is not None:
             self.volume_ior[name] = self._num(ior, 0)
-        absorption = self.colour(pre + "absorption", 0.0)
+        # heterogeneous volumes take textures here (heterogeneous_volume)
+        absorption = self.colour(pre + "absorption", 0.0) if vtype != "heterogeneous" else None
         if vtype == "clear":
             med = V.HomogeneousMedium(name=name, sigma_a=absorption, sigma_s=0.0)
         elif vtype == "homogeneous":
@@ -414,6 +420,11 @@ class _Reader:
                     self.approx(pre + "asymmetry", f"volume '{name}': a per-channel asymmetry becomes its mean")
                 g = (g.r + g.g + g.b) / 3
             med = V.HomogeneousMedium(name=name, sigma_a=absorption, sigma_s=scattering, g=float(g))
+            if g:
+                # slg/volumes/volume.cpp SchlickScatter (k = 1.55 g - 0.55 g^3, the
+                # same sign as g; measured in tests/test_luxcore_media.py)
+                self.diags.add("approximated", f"volume '{name}': LuxCore's Schlick phase function becomes "
+                               f"Henyey-Greenstein g {float(g):g}", self.loc(pre + "asymmetry"), "note", FMT)
             # slg/volumes/homogenous.cpp: without multiscattering (the default) a
             # ray that starts at a scattering event in the volume does not scatter
             # again, it is only attenuated: single scattering
@@ -422,6 +433,8 @@ class _Reader:
                 self.diags.add("approximated", f"volume '{name}': LuxCore scatters only once in it "
                                "(multiscattering 0); pbrt and Mitsuba scatter multiply, so they render "
                                "it brighter", self.loc(pre + "type"), "warning", FMT)
+        elif vtype == "heterogeneous":
+            med = self.heterogeneous_volume(name, pre)
         else:
             med = V.UnknownMedium(name=name, type=vtype, source_format="luxcore",
                                   params={p.name[len(pre):]: p.values for p in self.props.with_prefix(pre)})
@@ -433,6 +446,131 @@ class _Reader:
         med.emission = emission
         med.emission_scale = 1.0
         self.scene.media[name] = med
+
+    def heterogeneous_volume(self, name: str, pre: str) -> V.Medium:
+        """slg/scene/parsevolumes.cpp `heterogeneous`: absorption, scattering
+        and asymmetry textures (default 0), ray marched with `steps.size`
+        (default 1) and at most `steps.maxcount` (32) steps. The canonical
+        grid medium is coefficients times one density grid: a densitygrid
+        texture, alone or in a `scale` texture with a constant."""
+        what = f"volume '{name}'"
+        parts = {}
+        for key in ("absorption", "scattering"):
+            v = self.value(pre + key, 0.0)
+            parts[key] = self._grid_factor(v) if isinstance(v, T.TextureRef) else (None, v)
+        g = self.colour(pre + "asymmetry", 0.0)
+        if isinstance(g, RGB):
+            if not (g.r == g.g == g.b):
+                self.approx(pre + "asymmetry", f"{what}: a per-channel asymmetry becomes its mean")
+            g = (g.r + g.g + g.b) / 3
+        # ray-marching choices: the medium is the same (writers choose their own)
+        self.float(pre + "steps.size", 1.0)
+        self.int(pre + "steps.maxcount", 32)
+        grids = {grid for grid, _ in parts.values() if grid is not None}
+        (ga, fa), (gs, fs) = parts["absorption"], parts["scattering"]
+        if any(f is None for _, f in parts.values()):  # a texture that is no (scaled) grid
+            med = V.UnknownMedium(name=name, type="heterogeneous", source_format="luxcore",
+                                  params={p.name[len(pre):]: p.values for p in self.props.with_prefix(pre)})
+            self.diags.add("unsupported", f"{what}: only densitygrid textures (alone or scaled by a constant) are "
+                           "read as grid media; kept as unknown", self.loc(pre + "type"), "warning", FMT)
+            for p in self.props.with_prefix(pre):
+                p.used = True  # kept in the unknown medium's params
+        elif not grids:
+            med = V.HomogeneousMedium(name=name, sigma_a=fa, sigma_s=fs, g=float(g))
+        else:
+            grid = gs if gs is not None else ga
+            if len(grids) > 1:
+                self.approx(pre + "absorption", f"{what}: absorption and scattering use different grids; the "
+                            f"scattering grid '{gs}' is read for both")
+            for key, (gk, fk) in parts.items():
+                if gk is None and not _is_black(fk):
+                    self.approx(pre + key, f"{what}: the constant {key} is read as scaled by the density grid")
+            density, tint, p0, p1, transform = self.densitygrid(grid)
+            # the grid's colour (data3) tints the coefficients that use it
+            fa, fs = (_mul(f, tint) if gk == grid and tint != 1.0 else f for gk, f in ((ga, fa), (gs, fs)))
+            med = V.GridMedium(name=name, sigma_a=fa, sigma_s=fs, g=float(g), density=density,
+                               p0=p0, p1=p1, transform=transform)
+        if not isinstance(med, V.UnknownMedium):
+            med.single_scattering = not self.bool(pre + "multiscattering", False)  # as homogeneous
+            if med.single_scattering and not _is_black(fs):
+                self.diags.add("approximated", f"{what}: LuxCore scatters only once in it (multiscattering 0); "
+                               "pbrt and Mitsuba scatter multiply", self.loc(pre + "type"), "warning", FMT)
+        return med
+
+    def _grid_factor(self, ref: T.TextureRef):
+        """(densitygrid texture name, constant factor) for a texture that is a
+        densitygrid or a `scale` of one and a constant; (None, None) if not."""
+        tpre = f"scene.textures.{ref.name}."
+        ttype = self.string(tpre + "type", "imagemap")
+        if ttype == "densitygrid":
+            return ref.name, 1.0
+        if ttype == "scale":
+            a, b = self.value(tpre + "texture1", 1.0), self.value(tpre + "texture2", 1.0)
+            if isinstance(b, T.TextureRef):
+                a, b = b, a
+            if isinstance(a, T.TextureRef) and not isinstance(b, T.TextureRef) and \
+                    self.string(f"scene.textures.{a.name}.type", "imagemap") == "densitygrid":
+                self.volume_textures.add(ref.name)
+                return a.name, b
+        return None, None
+
+    def densitygrid(self, name: str):
+        """A densitygrid texture (slg/scene/parsetextures.cpp): nx ny nz and
+        `data` (x fastest, then y, then z) or `data3` (RGB per sample);
+        `openvdb.file` grids are not read. Returns (density, tint, p0, p1,
+        transform): an RGB grid is its channels' mean times the colour `tint`."""
+        pre = f"scene.textures.{name}."
+        self.volume_textures.add(name)
+        nx, ny, nz = (self.int(pre + k, 1) for k in ("nx", "ny", "nz"))
+        loc = self.loc(pre + "type")
+        if pre + "data" in self.props:
+            data, channels = self._grid_values(pre + "data"), 1
+        elif pre + "data3" in self.props:
+            data, channels = self._grid_values(pre + "data3"), 3
+        else:
+            self.diags.add("unsupported", f"densitygrid '{name}': OpenVDB grids are not read; the volume's density "
+                           "is 1", self.loc(pre + "openvdb.file") or loc, "warning", FMT)
+            self.string(pre + "openvdb.file", None)
+            self.string(pre + "openvdb.grid", None)
+            data, channels, nx, ny, nz = np.ones(1, dtype=np.float32), 1, 1, 1, 1
+        if data.size != nx * ny * nz * channels:
+            raise SceneError(f"densitygrid '{name}': {data.size} values for {nx}x{ny}x{nz}"
+                             f"{'x3' if channels == 3 else ''}", loc)
+        grid = data.reshape(nz, ny, nx, channels)
+        density = grid.mean(axis=3, dtype=np.float32)
+        tint = 1.0
+        if channels == 3:
+            # an RGB grid of one colour is that colour times a scalar grid
+            total = float(density.sum())
+            rgb = [float(grid[..., c].sum()) / total if total > 0 else 1.0 for c in range(3)]
+            tint = RGB(*rgb)
+            if not np.allclose(grid, density[..., None] * np.asarray(rgb, dtype=np.float32), rtol=1e-5, atol=1e-6):
+                self.approx(pre + "data3", f"densitygrid '{name}': an RGB grid of varying colour is read as one "
+                            f"colour {tuple(round(c, 4) for c in rgb)} times the mean of its channels")
+        wrap = self.string(pre + "wrap", "repeat")
+        if wrap != "clamp":
+            # canonical grids hold no value outside their box (dg.canonical_grid)
+            self.diags.add("approximated", f"densitygrid '{name}': wrap '{wrap}' outside the grid's box "
+                           "(texture space 0..1) is not kept", self.loc(pre + "wrap") or loc, "note", FMT)
+        self.string(pre + "storage", "auto")  # half or float storage: the values are the same
+        mtype = self.string(pre + "mapping.type", "uvmapping3d")  # CreateTextureMapping3D's default
+        if mtype != "globalmapping3d":
+            self.approx(pre + "mapping.type", f"densitygrid '{name}': mapping '{mtype}' is read as globalmapping3d")
+        w2t = self.matrix(pre + "mapping.transformation")
+        w2t = np.eye(4) if w2t is None else w2t
+        if mtype == "uvmapping3d":
+            self.int(pre + "mapping.uvindex", 0)
+        density, p0, p1 = dg.canonical_grid(density, wrap)
+        return density, tint, p0, p1, np.linalg.inv(w2t)
+
+    def _grid_values(self, name: str) -> np.ndarray:
+        """A long list of numbers, converted by numpy (a bad one is then
+        found and reported with its location by `floats`)."""
+        p = self.props.get(name)
+        try:
+            return np.asarray(p.values, dtype=np.float32)
+        except ValueError:
+            return np.asarray(self.floats(name), dtype=np.float32)
 
     # ---------------------------------------------------------------- textures
     def mapping(self, pre: str) -> T.UVMapping:
@@ -458,6 +596,8 @@ class _Reader:
         return m
 
     def lower_texture(self, name: str) -> None:
+        if name in self.volume_textures:
+            return  # a density grid (or its scale) read into a grid medium
         pre = f"scene.textures.{name}."
         ttype = self.string(pre + "type", "imagemap")  # parsetextures.cpp: imagemap is the default
         tex: T.Texture
@@ -493,6 +633,8 @@ class _Reader:
             tex = T.CheckerboardTexture(name=name, tex1=self.value(pre + "texture1", 1.0),
                                         tex2=self.value(pre + "texture2", 0.0), mapping=self.mapping(pre),
                                         dimension=2 if ttype == "checkerboard2d" else 3)
+        elif proc.spec_of("luxcore", ttype) is not None:
+            tex = self.procedural_texture(name, ttype, pre)
         else:
             # procedural and fresnel textures are kept by name, in LuxCore's vocabulary
             params = {}
@@ -507,6 +649,43 @@ class _Reader:
                 self.diags.add("unknown-type", f"texture '{name}': procedural '{ttype}' is kept by name",
                                self.loc(pre + "type"), "note", FMT)
         self.scene.textures[name] = tex
+
+    def procedural_texture(self, name: str, ttype: str, pre: str) -> T.ProceduralTexture:
+        """fbm, marble, dots, ... with parsed values (passes/procedural.py)."""
+        spec = proc.spec_of("luxcore", ttype)
+        params = {}
+        for sp in spec.params:
+            key = proc.param_name(sp, "luxcore")
+            if sp.kind == "int":
+                params[key] = self.int(pre + key, proc.param_default(sp, "luxcore"))
+            elif sp.kind == "float":
+                params[key] = self.float(pre + key, proc.param_default(sp, "luxcore"))
+            else:
+                params[key] = self.value(pre + key, proc.param_default(sp, "luxcore"))
+        mapping = T.UVMapping()
+        if spec.solid:
+            # parsetextures.cpp CreateTextureMapping3D: uvmapping3d is the default
+            mtype = self.string(pre + "mapping.type", "uvmapping3d")
+            w2t = self.matrix(pre + "mapping.transformation")
+            mapping = proc.solid_mapping(np.eye(4) if w2t is None else w2t)
+            if mtype == "uvmapping3d":
+                mapping.kind = "uv3d"  # p_tex = W @ (u, v, 0): no other format has it
+                self.int(pre + "mapping.uvindex", 0)
+            elif mtype == "localmapping3d":
+                mapping.kind = "local3d"  # W @ world-to-object: the writers approximate it
+            elif mtype != "globalmapping3d":
+                self.approx(pre + "mapping.type", f"texture '{name}': mapping '{mtype}' is read as globalmapping3d")
+        elif ttype != "bilerp":  # bilerp.cpp reads uv set 0 directly, without a mapping
+            mtype = self.string(pre + "mapping.type", "uvmapping2d")
+            if mtype != "uvmapping2d":
+                self.approx(pre + "mapping.type", f"texture '{name}': mapping '{mtype}' is read as uvmapping2d")
+            mapping = proc.model_uv_mapping(self.floats(pre + "mapping.uvscale", 2, [1.0, 1.0]),
+                                            self.floats(pre + "mapping.uvdelta", 2, [0.0, 0.0]))
+            if self.float(pre + "mapping.rotation", 0.0):
+                self.approx(pre + "mapping.rotation", f"texture '{name}': a uv mapping rotation is not kept")
+        # LuxCore textures serve float and colour slots alike: read as colour, as imagemap
+        return T.ProceduralTexture(name=name, kind="spectrum", type=ttype, source_format="luxcore", params=params,
+                                   mapping=mapping)
 
     # ---------------------------------------------------------------- materials
     def roughness(self, pre: str, default: float = 0.1) -> M.Roughness:
@@ -569,11 +748,27 @@ class _Reader:
         elif mtype == "mix":
             mat = M.Mix(materials=(self.string(pre + "material1", "mat1"), self.string(pre + "material2", "mat2")),
                         amount=self.value(pre + "amount", 0.5))  # amount weights material2, as canonical
+            if any(self.string(f"scene.materials.{m}.type", "") == "null" for m in mat.materials) \
+                    and mat.amount not in (0.0, 1.0):
+                # LuxCore passes through the null part with its weight, then its
+                # light sampling weights the other part again (slg/scene/scene.cpp
+                # Intersect, slg/materials/mixmat.cpp Evaluate): measured in
+                # tests/test_luxcore_mitsuba.py
+                self.diags.add("approximated", f"material '{name}': LuxCore lights this mix with null darker "
+                               "than it defines it (the direct light of its other material weighted twice); "
+                               "other renderers render it brighter", self.loc(pre + "type"), "note", FMT)
         elif mtype == "null":
             mat = M.Interface()
         elif mtype in ("mattetranslucent", "roughmattetranslucent"):
-            mat = M.DiffuseTransmission(reflectance=self.value(pre + "kr", 0.5),
-                                        transmittance=self.value(pre + "kt", 0.5))
+            kr, kt = self.value(pre + "kr", 0.5), self.value(pre + "kt", 0.5)
+            # LuxCore renders t = kt (1 - kr) (semantics.py): the canonical transmittance is that product
+            t = sem.energy_conserving_transmittance(sem.constant_of(kr, self.scene.textures),
+                                                    sem.constant_of(kt, self.scene.textures))
+            if t is None:
+                t = kt
+                self.approx(pre + "kt", f"material '{name}': a textured translucent keeps kt as its transmittance; "
+                                        "LuxCore renders kt (1 - kr)")
+            mat = M.DiffuseTransmission(reflectance=kr, transmittance=t)
             if mtype == "roughmattetranslucent" and self.value(pre + "sigma", 0.0) != 0.0:
                 self.approx(pre + "sigma", f"material '{name}': Oren-Nayar sigma of a translucent is dropped")
         elif mtype == "twosided":
@@ -602,8 +797,14 @@ class _Reader:
                 p.used = True
                 params[key] = p.values
             mat = M.Unknown(type=mtype, source_format="luxcore", params=params)
-            self.diags.add("unknown-type", f"material '{name}': type '{mtype}' is kept in LuxCore's vocabulary",
-                           self.loc(pre + "type"), "warning", FMT)
+            from ...passes.foreign_materials import MATERIALS as APPROXIMATED
+            if mtype in APPROXIMATED:  # kept for LuxCore; one place approximates them for the others
+                self.diags.add("unknown-type", f"material '{name}': '{mtype}' is kept in LuxCore's vocabulary; "
+                               "other targets get an approximation (passes/foreign_materials.py)",
+                               self.loc(pre + "type"), "note", FMT)
+            else:
+                self.diags.add("unknown-type", f"material '{name}': type '{mtype}' is kept in LuxCore's vocabulary",
+                               self.loc(pre + "type"), "warning", FMT)
         mat.name = name
         bump = self.value(pre + "bumptex", None)
         if bump is not None:
@@ -702,15 +903,24 @@ class _Reader:
             power = self.float(pre + "emission.power", 0.0)
             eff = self.float(pre + "emission.efficiency", self.float(pre + "emission.efficency", 0.0))
             norm = self.bool(pre + "emission.normalizebycolor", True)
-            if not norm and sem.emission_power(power, eff):
-                self.approx(pre + "emission.normalizebycolor", f"material '{name}': power without colour "
-                            "normalisation is normalised by luminance")
+            gain_norm = self.bool(pre + "emission.gain.normalizebycolor", False)
             radiance = emission
             if gain != 1.0:
                 radiance = _mul(emission, gain)
                 if radiance is None:
                     radiance = emission
                     self.approx(pre + "emission.gain", f"material '{name}': the gain of a textured emission is dropped")
+            # divided by the colour's luminance: with power (normalizebycolor,
+            # the default) or without it (gain.normalizebycolor); semantics.py
+            powered = sem.emission_power(power, eff) is not None
+            if (norm if powered else gain_norm):
+                y = sem.lux_luminance(emission)
+                if y:
+                    radiance = _mul(radiance, 1.0 / y)
+                else:
+                    key = "emission.normalizebycolor" if powered else "emission.gain.normalizebycolor"
+                    self.approx(pre + key, f"material '{name}': the normalisation by the luminance of a "
+                                           "textured emission is not kept")
             theta = self.float(pre + "emission.theta", 90.0)
             if theta < 90.0:
                 self.approx(pre + "emission.theta", f"material '{name}': emission spread {theta} deg is not kept")
@@ -779,18 +989,172 @@ class _Reader:
         return S.MeshData(pos.reshape(-1, 3), idx.reshape(-1, 3),
                           None if normals is None else np.array(normals).reshape(-1, 3), uv)
 
-    def lower_shape_def(self, name: str):
+    def lower_shape_def(self, name: str) -> "_ShapeDef":
+        """One scene.shapes entry (slg/scene/parseshapes.cpp CreateShape).
+        A modifier shape names an earlier shape as its `source` and LuxCore
+        builds a new mesh from it (src/slg/shapes/*.cpp); the source's own
+        `transformation` is already applied to that mesh, so a modifier keeps
+        its source's matrix."""
         pre = f"scene.shapes.{name}."
         stype = self.string(pre + "type", "mesh")
         ply = self.props.get(pre + "ply")
         if stype in ("mesh", "inlinedmesh"):
             mesh = self.mesh_from_ply(ply) if ply is not None else self.inline_mesh(pre, f"shape '{name}'")
-            return mesh, self.matrix(pre + "transformation")
-        for p in self.props.with_prefix(pre):
-            p.used = True
-        self.diags.add("unsupported", f"shape '{name}': type '{stype}' is not supported; the objects that "
-                       "use it are dropped", self.loc(pre + "type"), "warning", FMT)
-        return None
+            return _ShapeDef(mesh, self.matrix(pre + "transformation"))
+        if stype == "strands":
+            return _ShapeDef(self.strands(pre, name))
+        if stype == "group":
+            return self.group_shape(pre, name)
+        if stype not in _MODIFIERS:
+            raise SceneError(f"shape '{name}': unknown shape type '{stype}'", self.loc(pre + "type"))
+        src_p = self.props.get(pre + "source")
+        if src_p is None:
+            raise SceneError(f"shape '{name}': a '{stype}' shape needs a 'source' shape", self.loc(pre + "type"))
+        src = self.shape_defs.get(src_p.values[0])
+        if src is None:  # parseshapes.cpp: "Unknown shape name in a ... shape"
+            raise SceneError(f"shape '{name}': undefined source shape '{src_p.values[0]}' (a source must be "
+                             "defined before the shapes that use it)", src_p.value_loc())
+        if src.parts is not None or isinstance(src.geometry, S.Curves):
+            raise SceneError(f"shape '{name}': a '{stype}' shape needs a mesh as its source", src_p.value_loc())
+        kind, keys = _MODIFIERS[stype]
+        for key in keys:
+            self.props.get(pre + key)
+        what = f"shape '{name}'"
+        if stype == "subdiv":
+            levels = self.int(pre + "maxlevel", 2)
+            if self.float(pre + "maxedgescreensize", 0.0) > 0:
+                # subdiv.cpp stops early once the longest edge is this small on the film
+                self.approx(pre + "maxedgescreensize", f"{what}: subdivided to maxlevel {levels}; the camera-based "
+                            "early stop (maxedgescreensize) is not kept")
+            return dataclasses.replace(src, subdiv_levels=src.subdiv_levels + max(levels, 0))
+        if stype == "displacement" and (self.string(pre + "map.type", "height") == "height"):
+            done = self.height_displacement(pre, name, src)
+            if done is not None:
+                return done
+        if kind == "attribute":
+            self.diags.add("dropped", f"{what}: '{stype}' only computes per-vertex data for AOVs and hit-point "
+                           f"textures; the surface is its source mesh, the data are not kept",
+                           self.loc(pre + "type"), "note", FMT)
+        else:
+            lost = {"displacement": f"the displacement by texture '{self.string(pre + 'map', '0')}' (scale "
+                                    f"{self.float(pre + 'scale', 1.0):g}, offset {self.float(pre + 'offset', 0.0):g})",
+                    "simplify": f"the simplification to {self.float(pre + 'target', 0.25):g} of the triangles",
+                    "bevel": f"the bevel of radius {self.float(pre + 'bevel.radius', 0.0):g}",
+                    "cameraprojuv": "the uvs projected from the camera"}[stype]
+            self.approx(pre + "type", f"{what}: '{stype}' is read as its source mesh; {lost} is not applied")
+        return src
+
+    def height_displacement(self, pre: str, name: str, src: "_ShapeDef") -> "_ShapeDef | None":
+        """slg/shapes/displacement.cpp, height maps: each vertex moves along
+        its shading normal (luxrays ComputeNormals when the mesh has none) by
+        ``map(uv) * scale + offset``, in the space of the source mesh after
+        its own transformation; with `normalsmooth` (default) the normals are
+        then recomputed. Done here for a constant map or an imagemap with a
+        uv mapping (imagemaptex.cpp GetFloatValue: the luminance Y of the
+        decoded texel, bilinear about texel centres, times its gain); None
+        for other maps (the caller reports the approximation)."""
+        value = self.value(pre + "map", 0.0)
+        tex = None
+        while isinstance(value, T.TextureRef):
+            tex = self.scene.textures.get(value.name)
+            if isinstance(tex, T.ConstantTexture):
+                value, tex = tex.value, None
+            else:
+                break
+        if tex is not None and not (isinstance(tex, T.ImageTexture) and tex.mapping.kind == "uv"
+                                    and tex.channel is None and tex.wrap in ("repeat", "clamp", "black")):
+            return None
+        constant = None if tex is not None else _luminance(value)
+        scale, offset = self.float(pre + "scale", 1.0), self.float(pre + "offset", 0.0)
+        smooth = self.bool(pre + "normalsmooth", True)
+        if self.int(pre + "uvindex", 0) != 0:
+            self.approx(pre + "uvindex", f"shape '{name}': uv set {self.int(pre + 'uvindex', 0)} becomes the first")
+        source_mesh, matrix, levels = src.geometry, src.matrix, src.subdiv_levels
+        image_path = None if tex is None else (tex.filename if os.path.isabs(tex.filename)
+                                               else os.path.join(self.scene.base_dir, tex.filename))
+
+        def load() -> dict:
+            from ...passes.luxcore_subdiv import opensubdiv_loop
+            mesh = opensubdiv_loop(source_mesh, levels) if levels else source_mesh
+            p = np.asarray(mesh.positions, np.float64)
+            normals = None if mesh.normals is None else np.asarray(mesh.normals, np.float64)
+            if matrix is not None:  # LuxCore displaces the transformed mesh
+                p = p @ matrix[:3, :3].T + matrix[:3, 3]
+                if normals is not None:
+                    normals = normals @ np.linalg.inv(matrix[:3, :3])
+            faces = np.asarray(mesh.indices).reshape(-1, 3)
+            n = _unit_rows(normals) if normals is not None else _luxcore_vertex_normals(p, faces)
+            if constant is not None:
+                height = np.full(len(p), constant)
+            else:
+                uv = np.zeros((len(p), 2)) if mesh.uvs is None else np.asarray(mesh.uvs, np.float64)
+                height = _image_luminance_at(image_path, tex, uv)
+            p = p + (height * scale + offset)[:, None] * n
+            return {"positions": p, "indices": faces, "uvs": mesh.uvs,
+                    "normals": _luxcore_vertex_normals(p, faces) if smooth else None}
+
+        self.diags.add("asset", f"shape '{name}': displaced along its normals as LuxCore does", self.loc(pre + "type"),
+                       "note", FMT)
+        return _ShapeDef(S.MeshData(loader=load))
+
+    def group_shape(self, pre: str, name: str) -> "_ShapeDef":
+        """parseshapes.cpp "group": scene.shapes.NAME.<i>.shape with an
+        optional .transformation each, merged into one mesh (groupshape.cpp)."""
+        keys = sorted({p.name[len(pre):].split(".")[0] for p in self.props.with_prefix(pre)} - {"type"},
+                      key=lambda k: (not k.isdigit(), int(k) if k.isdigit() else 0, k))
+        parts = []
+        for k in keys:
+            sp = self.props.get(f"{pre}{k}.shape")
+            if sp is None:
+                raise SceneError(f"shape '{name}': group entry '{k}' has no 'shape'", self.first_loc(f"{pre}{k}."))
+            part = self.shape_defs.get(sp.values[0])
+            if part is None:
+                raise SceneError(f"shape '{name}': undefined shape '{sp.values[0]}' in the group", sp.value_loc())
+            parts.append((part, self.matrix(f"{pre}{k}.transformation")))
+        if not parts:
+            raise SceneError(f"shape '{name}': a group shape can not be empty", self.loc(pre + "type"))
+        return _ShapeDef(None, parts=parts)
+
+    def strands(self, pre: str, name: str) -> S.Curves:
+        """slg/scene/parseshapes.cpp "strands" and slg/shapes/strands.cpp: a
+        Cem Yuksel .hair file; each strand a tube (solid) or a strip (ribbon)
+        of radius thickness / 2, through its points joined straight, or along
+        a Catmull-Rom spline through them (the adaptive tessellations)."""
+        from ...assets import curves as curves_io
+        fp = self.props.get(pre + "file")
+        if fp is None:
+            raise SceneError(f"shape '{name}': strands need a .file", self.loc(pre + "type"))
+        path = self.resolve(fp.values[0], fp.value_loc(), "strands file")
+        try:
+            data = curves_io.read_cyhair(path, f"strands file '{fp.values[0]}'")
+        except SceneError as e:
+            raise SceneError(e.message, e.loc if e.loc and e.loc.line else fp.value_loc()) from None
+        tess = self.string(pre + "tessellation.type", "ribbon")
+        if tess not in ("ribbon", "ribbonadaptive", "solid", "solidadaptive"):
+            raise SceneError(f"shape '{name}': unknown strands tessellation '{tess}'",
+                             self.loc(pre + "tessellation.type"))
+        for key in ("tessellation.adaptive.maxdepth", "tessellation.adaptive.error", "tessellation.solid.sidecount",
+                    "tessellation.solid.capbottom", "tessellation.solid.captop", "tessellation.usecameraposition"):
+            for p in self.props.with_prefix(pre + key):
+                p.used = True  # how finely the renderer meshes the same curves
+        pts, offsets = data["points"], data["offsets"]
+        keep = np.diff(offsets) >= 2  # strands.cpp skips strands of 0 segments
+        if not keep.all():
+            idx = np.repeat(keep, np.diff(offsets))
+            pts, offsets = pts[idx], np.concatenate([[0], np.cumsum(np.diff(offsets)[keep])])
+        widths = np.broadcast_to(np.asarray(data["thickness"], np.float64), (len(data["points"]),))
+        widths = np.asarray(widths)[np.repeat(keep, np.diff(data["offsets"]))]
+        if data["colors"] is not None or data["transparency"]:
+            self.diags.add("dropped", f"shape '{name}': per-point colours and transparency of the strands are not "
+                           "kept", fp.value_loc(), "warning", FMT)
+        convert = curves_io.catmull_rom_to_bezier if tess.endswith("adaptive") else curves_io.polyline_to_bezier
+        bp, bw, boff = convert(pts, widths, offsets)
+        ctype = "cylinder" if tess.startswith("solid") else "flat"
+        if ctype == "flat":
+            self.approx(pre + "tessellation.type", f"shape '{name}': ribbon strands (flat strips) read as ray-facing "
+                        "flat curves")
+        return S.Curves(points=bp, basis="bezier", degree=3, curve_type=ctype, curve_offsets=boff, widths=bw,
+                        width0=float(bw[0]), width1=float(bw[0]))
 
     def lower_object(self, name: str) -> None:
         pre = f"scene.objects.{name}."
@@ -801,13 +1165,10 @@ class _Reader:
             if ref not in self.shape_defs:
                 raise SceneError(f"object '{name}': undefined shape '{ref}'", shape_p.value_loc())
             d = self.shape_defs[ref]
-            if d is None:
-                return
-            mesh, shape_m = d
         elif ply is not None:
-            mesh, shape_m = self.mesh_from_ply(ply), None
+            d = _ShapeDef(self.mesh_from_ply(ply))
         else:
-            mesh, shape_m = self.inline_mesh(pre, f"object '{name}'"), None
+            d = _ShapeDef(self.inline_mesh(pre, f"object '{name}'"))
         mat_p = self.props.get(pre + "material")
         if mat_p is None:
             raise SceneError(f"object '{name}' has no material", self.loc(pre + "ply") or self.loc(pre + "shape"))
@@ -815,20 +1176,47 @@ class _Reader:
         if mat not in self.scene.materials:
             raise SceneError(f"object '{name}': undefined material '{mat}'", mat_p.value_loc())
         m = self.matrix(pre + "transformation")
-        xf = np.eye(4)
-        if shape_m is not None:
-            xf = shape_m
-        if m is not None:
-            xf = m @ xf
-        shape = S.TriangleMesh(transform=xf, material=mat, name=name, mesh=mesh)
+        parts = _flatten(d, np.eye(4))
         extras = self.mat_extras.get(mat, {})
-        shape.emission = extras.get("emission")
-        shape.media = extras.get("media")
-        shape.alpha = extras.get("alpha")
+        for k, (geometry, xf, levels) in enumerate(parts):
+            if m is not None:
+                xf = m @ xf
+            # a group becomes one shape per member, named after the object
+            shape_name = name if len(parts) == 1 else f"{name}.{k}"
+            if isinstance(geometry, S.Curves):
+                shape = dataclasses.replace(geometry, transform=xf, material=mat, name=shape_name)
+            elif levels:
+                shape = S.SubdivisionSurface(transform=xf, material=mat, name=shape_name, mesh=geometry,
+                                             levels=levels, rule="luxcore")
+            else:
+                shape = S.TriangleMesh(transform=xf, material=mat, name=shape_name, mesh=geometry)
+            shape.emission = extras.get("emission")
+            shape.media = extras.get("media")
+            shape.alpha = extras.get("alpha")
+            self.scene.shapes.append(shape)
         if self.bool(pre + "camerainvisible", False):
             self.approx(pre + "camerainvisible", f"object '{name}': camera invisibility is not kept")
         self.int(pre + "id", 0)
-        self.scene.shapes.append(shape)
+
+    def resolve_autofocus(self) -> None:
+        """slg/cameras/projective.cpp UpdateAuto: with autofocus the focal
+        distance becomes the distance to the first surface the ray through
+        the film centre hits (unchanged when it hits nothing). Computed here
+        against the scene's triangles (subdiv shapes by their control mesh,
+        curves not at all)."""
+        cam = self.scene.options.camera
+        key = "scene.camera.autofocus.enable"
+        origin, direction = cam.transform[:3, 3], cam.transform[:3, 2]
+        if cam.screen_window is not None:
+            self.approx(key, "autofocus with a screen window: the focus is found along the view direction")
+        t = _first_hit(origin, direction, self.scene.shapes)
+        if t is None:
+            self.diags.add("approximated", f"autofocus: the centre ray hits nothing; the focal distance stays "
+                           f"{cam.focus_distance:g}", self.loc(key), "note", FMT)
+            return
+        cam.focus_distance = t
+        self.diags.add("approximated", f"autofocus resolved: the centre ray hits a surface at {t:.6g}, now the "
+                       "focal distance", self.loc(key), "note", FMT)
 
     # ---------------------------------------------------------------- lights
     def light_common(self, pre: str, light: L.Light) -> None:
@@ -846,13 +1234,17 @@ class _Reader:
             self.bool(pre + key, False)  # a sampling aid: no effect on the image's expectation
 
     def emitted(self, pre: str):
+        """(colour, power) of a point/spot/distant light: with power, the
+        colour divided by its luminance unless `normalizebycolor` is false
+        (semantics.py; slg/lights/pointlight.cpp Preprocess)."""
         colour = self.colour(pre + "color", 1.0)
         gain = self.colour(pre + "gain", 1.0)
         value = _mul(colour, gain)
-        power = self.float(pre + "power", 0.0)
-        eff = self.float(pre + "efficiency", self.float(pre + "efficency", 0.0))
-        self.bool(pre + "normalizebycolor", True)
-        return value, sem.emission_power(power, eff)
+        power = sem.emission_power(self.float(pre + "power", 0.0),
+                                   self.float(pre + "efficiency", self.float(pre + "efficency", 0.0)))
+        if self.bool(pre + "normalizebycolor", True) and power is not None and sem.lux_luminance(colour):
+            value = _mul(value, 1.0 / sem.lux_luminance(colour))
+        return value, power
 
     def lower_light(self, name: str) -> None:
         pre = f"scene.lights.{name}."
@@ -907,8 +1299,10 @@ class _Reader:
             # v = acos(z)/pi (FORMAT-FACTS), the canonical one.
             light = L.EnvironmentLight(filename=path, mapping="equirect", encoding=sem.encoding_of_gamma(gamma),
                                        radiance=self.colour(pre + "gain", 1.0))
-            if self.bool(pre + "sampleupperhemisphereonly", False):
-                self.approx(pre + "sampleupperhemisphereonly", f"light '{name}': upper-hemisphere sampling is not kept")
+            # a sampling aid: infinitelight.cpp zeroes the rows below the horizon
+            # in the sampling distribution only; GetRadiance still returns them
+            # (found by BSDF sampling), so the image's expectation is the same
+            self.bool(pre + "sampleupperhemisphereonly", False)
             self.string(pre + "storage", "auto")
         elif ltype == "constantinfinite":
             light = L.EnvironmentLight(radiance=_mul(self.colour(pre + "color", 1.0), self.colour(pre + "gain", 1.0)))
@@ -918,7 +1312,9 @@ class _Reader:
                 pos = self.vec3(pre + "position", (0.0, 0.0, 0.0))
                 # slg/lights/pointlight.cpp: Illuminate returns gain*color/(4 pi)
                 # per steradian (measured too: tests/test_luxcore_render.py)
-                light = L.PointLight(intensity=_mul(value, 1.0 / (4.0 * math.pi)), transform=_translate(pos))
+                # given by power: the canonical intensity is colour*P/(4 pi) already
+                light = L.PointLight(intensity=value if power else _mul(value, 1.0 / (4.0 * math.pi)),
+                                     transform=_translate(pos))
             elif ltype == "spot":
                 pos = self.vec3(pre + "position", (0.0, 0.0, 0.0))
                 target = self.vec3(pre + "target", (0.0, 0.0, 1.0))
@@ -935,6 +1331,10 @@ class _Reader:
                     self.approx(pre + "type", f"light '{name}': a distant light of spread {theta} deg becomes "
                                 "a sharp (delta) distant light")
             light.power = power
+        elif ltype == "mappoint":
+            light = self.mappoint(pre, name)
+        elif ltype == "projection":
+            light = self.projection(pre, name)
         else:
             params = {}
             for p in self.props.with_prefix(pre):
@@ -942,12 +1342,89 @@ class _Reader:
                     p.used = True
                     params[p.name[len(pre):]] = p.values
             light = L.UnknownLight(type=ltype, source_format="luxcore", params=params)
-            self.diags.add("unknown-type", f"light '{name}': type '{ltype}' is kept as unknown",
-                           self.loc(pre + "type"), "warning", FMT)
+            if ltype == "laser":
+                self.diags.add("unknown-type", f"light '{name}': laser is kept in LuxCore's vocabulary; other targets "
+                               "get a narrow spot light (passes/foreign_materials.py)", self.loc(pre + "type"),
+                               "note", FMT)
+            else:
+                self.diags.add("unknown-type", f"light '{name}': type '{ltype}' is kept as unknown",
+                               self.loc(pre + "type"), "warning", FMT)
         light.name = name
         if not isinstance(light, L.UnknownLight):
             self.light_common(pre, light)
         self.scene.lights.append(light)
+
+    def emission_map(self, pre: str, name: str, what: str) -> tuple[str, float]:
+        """The image of a mappoint/projection light and its gamma
+        (parselights.cpp CreateEmissionMap / ImageMapConfig: 2.2 unless given)."""
+        fp = self.props.get(pre + "mapfile")
+        if fp is None:
+            raise SceneError(f"light '{name}': a {what} light needs a 'mapfile'", self.loc(pre + "type"))
+        for key in ("iesfile", "iesblob", "flipz", "map.width", "map.height"):
+            if self.props.get(pre + key) is not None:
+                self.approx(pre + key, f"light '{name}': {key} is not kept (IES data and map resampling)")
+        gamma = self.float(pre + "gamma", sem.LUXCORE_IMAGE_GAMMA)
+        if gamma != sem.LUXCORE_IMAGE_GAMMA and gamma != 1.0:
+            self.approx(pre + "gamma", f"light '{name}': image gamma {gamma:g} is not kept")
+        self.string(pre + "storage", "auto")
+        return self.asset(fp.values[0], fp.value_loc(), "image file"), gamma
+
+    def mappoint(self, pre: str, name: str) -> L.GoniometricLight:
+        """slg/lights/mappointlight.cpp: a point light whose intensity over
+        light-space directions w is ``emitted * f(w) / (4 pi * A)``, f the
+        image at (u, v) = (phi/2pi, theta/pi) about light-space +z (LuxCore's
+        equirect frame, sphericalfunction.cpp) and A = 4 pi times f's
+        sin-weighted mean of (r + g + b)/3 (SampleableSphericalFunction::
+        Average); `emitted` is the point light's gain * color (power:
+        pointlight.cpp). pbrt's goniometric light (pbrt-v3 lights/
+        goniometric.cpp, the canonical one) looks the image up about +y with
+        phi from +x toward +z: the light-space swap of y and z maps one onto
+        the other."""
+        path, gamma = self.emission_map(pre, name, "mappoint")
+        value, power = self.emitted(pre)
+        full = path if os.path.isabs(path) else os.path.join(self.scene.base_dir, path)
+        mean = _sphere_mean(full, gamma)
+        if mean <= 0:
+            raise SceneError(f"light '{name}': the mapfile is black", self.loc(pre + "mapfile"))
+        pos = self.vec3(pre + "position", (0.0, 0.0, 0.0))
+        swap_yz = np.array([[1.0, 0, 0, 0], [0, 0, 1, 0], [0, 1, 0, 0], [0, 0, 0, 1]])
+        light = L.GoniometricLight(intensity=_mul(value, 1.0 / (4.0 * math.pi * 4.0 * math.pi * mean)),
+                                   filename=path, transform=_translate(pos) @ swap_yz)
+        light.power = power
+        if gamma != 1.0:
+            self.approx(pre + "mapfile", f"light '{name}': the map is decoded with gamma {gamma:g} by LuxCore; "
+                        "other renderers decode it their own way (sRGB for 8-bit files in pbrt)")
+        return light
+
+    def projection(self, pre: str, name: str) -> L.ProjectionLight:
+        """slg/lights/projectionlight.cpp (a port of pbrt-v3's projection
+        light): light-space +z from `position` toward `target`, its x and y
+        luxrays CoordinateSystem(dir) (du = dir x dv, dv = (-dir.y, dir.x,
+        0)/|.|, or (1, 0, 0) along z), the image over the screen window
+        (+-aspect by +-1, fov on the shorter axis), intensity gain (x the
+        power normalisation). LuxCore has no `color` here."""
+        path, gamma = self.emission_map(pre, name, "projection")
+        gain = self.colour(pre + "gain", 1.0)
+        power = sem.emission_power(self.float(pre + "power", 0.0),
+                                   self.float(pre + "efficiency", self.float(pre + "efficency", 0.0)))
+        self.bool(pre + "normalizebycolor", True)
+        pos = np.array(self.vec3(pre + "position", (0.0, 0.0, 0.0)))
+        target = np.array(self.vec3(pre + "target", (0.0, 0.0, 1.0)))
+        d = target - pos
+        if np.linalg.norm(d) == 0:
+            raise SceneError(f"light '{name}': position and target are the same point", self.loc(pre + "target"))
+        d = d / np.linalg.norm(d)
+        xy = math.hypot(d[0], d[1])
+        dv = np.array([1.0, 0.0, 0.0]) if xy < 1e-5 else np.array([-d[1] / xy, d[0] / xy, 0.0])
+        du = np.cross(d, dv)
+        m = np.eye(4)
+        m[:3, 0], m[:3, 1], m[:3, 2], m[:3, 3] = du, dv, d, pos
+        light = L.ProjectionLight(intensity=gain, filename=path, fov=self.float(pre + "fov", 45.0), transform=m)
+        light.power = power
+        if gamma != 1.0:
+            self.approx(pre + "mapfile", f"light '{name}': the map is decoded with gamma {gamma:g} by LuxCore; "
+                        "other renderers decode it their own way")
+        return light
 
     def lower_legacy_lights(self) -> None:
         """The LuxCore 1.x names scene.infinitelight.* / scene.skylight.* / scene.sunlight.*."""
@@ -955,6 +1432,138 @@ class _Reader:
             if self.props.with_prefix(f"scene.{legacy}."):
                 self.diags.add("unsupported", f"the legacy 'scene.{legacy}' syntax is not supported",
                                self.props.with_prefix(f"scene.{legacy}.")[0].loc, "warning", FMT)
+
+
+@dataclasses.dataclass
+class _ShapeDef:
+    """A scene.shapes entry as read: `geometry` (MeshData or Curves) with
+    the shape's own `matrix` (None: identity), `subdiv_levels` of LuxCore's
+    subdiv stacked on it, or, for a group, `parts` of (definition, matrix)."""
+
+    geometry: object
+    matrix: np.ndarray | None = None
+    subdiv_levels: int = 0
+    parts: list | None = None
+
+
+def _flatten(d: _ShapeDef, xf: np.ndarray) -> list[tuple]:
+    """(geometry, object-space matrix, subdiv levels) of each mesh in `d`."""
+    if d.parts is None:
+        return [(d.geometry, xf if d.matrix is None else xf @ d.matrix, d.subdiv_levels)]
+    out = []
+    for part, m in d.parts:
+        out += _flatten(part, xf if m is None else xf @ m)
+    return out
+
+
+# Modifier shapes (parseshapes.cpp) that take a `source` mesh: whether they
+# change the surface ("surface") or only compute per-vertex data for AOVs and
+# hit-point textures ("attribute"), and the properties each reads.
+_MODIFIERS = {
+    "subdiv": ("surface", ("maxlevel", "maxedgescreensize")),
+    "displacement": ("surface", ("map", "map.type", "map.channels", "scale", "offset", "uvindex", "normalsmooth")),
+    "simplify": ("surface", ("target", "edgescreensize", "preserveborder")),
+    "bevel": ("surface", ("bevel.radius",)),
+    "cameraprojuv": ("surface", ("uvindex",)),
+    "pointiness": ("attribute", ("aovindex",)),
+    "harlequin": ("attribute", ()),
+    "islandaov": ("attribute", ("dataindex",)),
+    "randomtriangleaov": ("attribute", ("srcdataindex", "dstdataindex")),
+    "edgedetectoraov": ("attribute", ("aovindex0", "aovindex1", "aovindex2")),
+}
+
+
+def _first_hit(origin, direction, shapes) -> float | None:
+    """The nearest ray parameter t > 0 at which origin + t*direction (unit)
+    hits a triangle of the mesh shapes (Moller-Trumbore, vectorised per mesh)."""
+    o, d = np.asarray(origin, np.float64), np.asarray(direction, np.float64)
+    best = None
+    for shape in shapes:
+        if not isinstance(shape, (S.TriangleMesh, S.SubdivisionSurface)):
+            continue
+        m = np.asarray(shape.transform, np.float64)
+        p = np.asarray(shape.mesh.positions, np.float64) @ m[:3, :3].T + m[:3, 3]
+        tri = p[np.asarray(shape.mesh.indices).reshape(-1, 3)]
+        e1, e2 = tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]
+        pv = np.cross(d, e2)
+        det = np.einsum("ij,ij->i", e1, pv)
+        ok = np.abs(det) > 1e-12
+        inv = np.where(ok, 1.0 / np.where(ok, det, 1.0), 0.0)
+        tv = o - tri[:, 0]
+        u = np.einsum("ij,ij->i", tv, pv) * inv
+        qv = np.cross(tv, e1)
+        v = (qv @ d) * inv
+        t = np.einsum("ij,ij->i", e2, qv) * inv
+        hit = ok & (u >= 0) & (v >= 0) & (u + v <= 1) & (t > 1e-6)
+        if hit.any():
+            nearest = float(t[hit].min())
+            best = nearest if best is None else min(best, nearest)
+    return best
+
+
+def _luminance(value) -> float:
+    """luxrays Spectrum::Y() of a colour, or the float itself."""
+    if isinstance(value, RGB):
+        return 0.212671 * value.r + 0.715160 * value.g + 0.072169 * value.b
+    return float(value)
+
+
+def _unit_rows(v: np.ndarray) -> np.ndarray:
+    length = np.linalg.norm(v, axis=1, keepdims=True)
+    return v / np.where(length > 0, length, 1.0)
+
+
+def _luxcore_vertex_normals(p: np.ndarray, faces: np.ndarray) -> np.ndarray:
+    """luxrays ExtTriangleMesh::ComputeNormals: the sum of the unit face
+    normals at each vertex, normalised; (0, 0, 1) where that is undefined."""
+    face_n = _unit_rows(np.cross(p[faces[:, 1]] - p[faces[:, 0]], p[faces[:, 2]] - p[faces[:, 0]]))
+    acc = np.zeros_like(p)
+    for k in range(3):
+        np.add.at(acc, faces[:, k], face_n)
+    length = np.linalg.norm(acc, axis=1)
+    out = acc / np.where(length > 0, length, 1.0)[:, None]
+    out[length == 0] = (0.0, 0.0, 1.0)
+    return out
+
+
+def _image_luminance_at(path: str, tex: T.ImageTexture, uv: np.ndarray) -> np.ndarray:
+    """LuxCore's float value of an imagemap at canonical mesh uvs: mapped
+    with the texture's uv mapping, looked up with LuxCore's v = 0 at the top
+    row (semantics.flip_v_offset), bilinear about texel centres
+    (slg/imagemap/imagemap.cpp), decoded, as luminance Y, times the gain."""
+    from ...assets.images import read_image
+    from ...passes.textures import decode
+    img = decode(read_image(path), tex.encoding)
+    y = img @ np.array([0.212671, 0.715160, 0.072169])
+    h, w = y.shape
+    m = tex.mapping
+    s = (m.su * uv[:, 0] + m.du) * w - 0.5
+    t = (1.0 - (m.sv * uv[:, 1] + m.dv)) * h - 0.5
+    s0, t0 = np.floor(s).astype(np.int64), np.floor(t).astype(np.int64)
+    fs, ft = s - s0, t - t0
+
+    def texel(i, j):
+        if tex.wrap == "repeat":
+            return y[j % h, i % w]
+        inside = (i >= 0) & (i < w) & (j >= 0) & (j < h)
+        val = y[np.clip(j, 0, h - 1), np.clip(i, 0, w - 1)]
+        return val if tex.wrap == "clamp" else np.where(inside, val, 0.0)
+    value = ((1 - fs) * (1 - ft) * texel(s0, t0) + fs * (1 - ft) * texel(s0 + 1, t0)
+             + (1 - fs) * ft * texel(s0, t0 + 1) + fs * ft * texel(s0 + 1, t0 + 1))
+    return value * tex.scale
+
+
+def _sphere_mean(path: str, gamma: float) -> float:
+    """The sin(theta)-weighted mean over an equirect image of (r + g + b)/3
+    after LuxCore's gamma decoding (sphericalfunction.cpp
+    SampleableSphericalFunction: rows at theta = pi (y + 0.5)/h)."""
+    from ...assets.images import read_image
+    img = np.asarray(read_image(path), dtype=np.float64)
+    if gamma != 1.0:
+        img = np.power(np.clip(img, 0.0, None), gamma)
+    h = img.shape[0]
+    w = np.sin(np.pi * (np.arange(h) + 0.5) / h)
+    return float((img.mean(axis=(1, 2)) * w).sum() / w.sum())
 
 
 def _is_black(v) -> bool:

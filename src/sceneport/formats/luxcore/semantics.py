@@ -95,11 +95,29 @@ def ks_from_coat(eta: float, specular) -> object:
 
 
 # Emission. A LuxCore material's emission is `emission` (colour or texture)
-# times `emission.gain`; with power*efficiency > 0 it is rescaled to
-# L = colour*gain*P*eff / (Y(colour)*pi*A) (src/slg/materials/material.cpp
-# UpdateEmittedFactor, with `emission.normalizebycolor` true, the default).
-# pbrt-v4's area light `power` has the same definition (power / (pi*A*Y)),
-# so the canonical AreaEmission keeps power = P*eff.
+# times `emission.gain`. With power*efficiency > 0 a LuxCore emitter emits
+# colour*gain*P*eff / (Y(colour)*k), k = pi*A for a surface (emission.theta
+# 90), 4 pi for a point light, 2 pi (1 - (cos start + cos end)/2) for a spot;
+# without the 1/Y(colour) when `normalizebycolor` is false
+# (src/slg/materials/material.cpp UpdateEmittedFactor, slg/lights/
+# pointlight.cpp and spotlight.cpp Preprocess; Y is luxrays Spectrum::Y()).
+# pbrt-v4's power, the canonical one, does not divide an RGB by its
+# luminance: colour*scale*P/k (src/pbrt/lights.cpp with
+# util/spectrum.cpp SpectrumToPhotometric, which looks at the RGB's
+# illuminant only). So the canonical colour is colour*gain/Y(colour) and
+# its power P*eff, and the writer turns `normalizebycolor` off.
+LUX_LUMINANCE = (0.212671, 0.715160, 0.072169)  # luxrays Spectrum::Y()
+
+
+def lux_luminance(v) -> float | None:
+    """LuxCore's Y of a constant colour (None for anything else)."""
+    if isinstance(v, (int, float)) and not isinstance(v, bool):
+        return float(v)
+    if isinstance(v, RGB):
+        return sum(w * c for w, c in zip(LUX_LUMINANCE, v.as_tuple()))
+    return None
+
+
 def emission_power(power: float, efficiency: float) -> float | None:
     """The canonical power of a LuxCore emission (None: given by radiance)."""
     p = max(power, 0.0) * max(efficiency, 0.0)
@@ -137,24 +155,61 @@ def gamma_of_encoding(encoding: str) -> tuple[float, bool]:
     return 2.2, False
 
 
-def sampled_to_rgb(wavelengths, values) -> RGB:
-    """Linear sRGB of a tabulated reflectance-like spectrum (eta, k, albedo):
-    equal-energy weighting by the CIE 1931 curves (the multi-lobe fits of
-    Wyman, Sloan and Shirley, JCGT 2013), normalised so that a constant 1 is
-    RGB 1 up to the fit's accuracy (about 1%) — the conversion Mitsuba 3's RGB
-    variants apply to spectral data (see pbrt/spectra_data.py)."""
-    import numpy as np
+# Spectra to RGB: one conversion for the whole project, by what the spectrum
+# stands for (assets/spectra.py `spectrum_to_rgb`); the writer says which.
 
-    lam = np.arange(360.0, 831.0, 1.0)
-    v = np.interp(lam, np.asarray(wavelengths, float), np.asarray(values, float))
-    from ...scene.spectra import wyman_xyz
-    xb, yb, zb = wyman_xyz(lam).T
-    norm = float(np.sum(yb))
-    X, Y, Z = (float(np.sum(v * c)) / norm for c in (xb, yb, zb))
-    # XYZ (equal-energy white at X = Y = Z = 1) to linear sRGB, then keep the
-    # equal-energy white at RGB 1 (no chromatic adaptation, as Mitsuba does)
-    m = np.array([[3.2404542, -1.5371385, -0.4985314], [-0.9692660, 1.8760108, 0.0415560],
-                  [0.0556434, -0.2040259, 1.0572252]])
-    white = m @ np.array([float(np.sum(xb)) / norm, 1.0, float(np.sum(zb)) / norm])
-    rgb = (m @ np.array([X, Y, Z])) / white
-    return RGB(*(max(float(c), 0.0) for c in rgb))
+
+def _channels(v):
+    if isinstance(v, (int, float)):
+        return (float(v),) * 3
+    if isinstance(v, RGB):
+        return v.as_tuple()
+    return None
+
+
+def energy_conserving_transmittance(kr, kt):
+    """The transmittance that LuxCore's mattetranslucent renders (slg/
+    materials/mattetranslucent.cpp: ``t = Kt (1 - Kr)``, both clamped to
+    [0, 1]) and LuxRender v1's with ``energyconserving`` true (lux
+    materials/mattetranslucent.cpp; false, its default, keeps Kt as is).
+    None when Kr or Kt is a texture (the product is not formed)."""
+    r, t = _channels(kr), _channels(kt)
+    if r is None or t is None:
+        return None
+    out = [min(max(b, 0.0), 1.0) * (1.0 - min(max(a, 0.0), 1.0)) for a, b in zip(r, t)]
+    return out[0] if isinstance(kr, (int, float)) and isinstance(kt, (int, float)) else RGB(*out)
+
+
+def luxcore_kt_for(reflectance, transmittance):
+    """(kt, exact) for LuxCore's mattetranslucent to render `transmittance`
+    beside `reflectance` (the inverse of `energy_conserving_transmittance`):
+    kt = T / (1 - R), which LuxCore clamps to 1 (then not exact: R + T > 1
+    cannot be rendered). (transmittance, False) for textures."""
+    r, t = _channels(reflectance), _channels(transmittance)
+    if r is not None and not any(r):
+        return transmittance, True  # kr 0: kt is the transmittance
+    if r is None or t is None:
+        return transmittance, False
+    kt, exact = [], True
+    for a, b in zip(r, t):
+        a = min(max(a, 0.0), 1.0)
+        want = b / (1.0 - a) if a < 1.0 else (0.0 if b == 0 else math.inf)
+        exact &= want <= 1.0 + 1e-9
+        kt.append(min(want, 1.0))
+    if isinstance(reflectance, (int, float)) and isinstance(transmittance, (int, float)):
+        return kt[0], exact
+    return RGB(*kt), exact
+
+
+def constant_of(value, textures: dict):
+    """`value` itself, or the value of the constant texture it names (so
+    that products of constants, as above, can be formed)."""
+    from ...scene.textures import ConstantTexture, TextureRef
+    seen = set()
+    while isinstance(value, TextureRef) and value.name not in seen:
+        seen.add(value.name)
+        tex = textures.get(value.name)
+        if not isinstance(tex, ConstantTexture):
+            break
+        value = tex.value
+    return value

@@ -20,7 +20,9 @@ import os
 
 import numpy as np
 
+from ...assets import curves as curves_io
 from ...assets.ply import write_ply
+from ...assets.spectra import spectrum_to_rgb
 from ...diagnostics import Diagnostics, SceneError
 from ...output import Output
 from ...scene import lights as L
@@ -31,7 +33,9 @@ from ...scene import textures as T
 from ...scene.scene import Scene
 from ...scene.spectra import RGB, Blackbody, NamedSpectrum, SampledSpectrum, blackbody_rgb
 from ..pbrt.spectra_data import GLASS_ETA
-from ..pbrt.write import primitive_mesh
+from ..pbrt.write import fmt_array, primitive_mesh
+from ...passes import procedural as proc
+from . import densitygrid as dg
 from . import semantics as sem
 
 FMT = ("luxcore",)
@@ -69,9 +73,11 @@ class _Writer:
         self.lines: list[str] = []
         self.copied: dict[str, str] = {}  # source path -> name in the output
         self.written_textures: set[str] = set()
+        self.squares: set[str] = set()  # roughness^2 textures written (principled)
         self.material_variants: dict[tuple, str] = {}
         self.mesh_files: dict[int, str] = {}
         self.meshes_seen: dict[int, object] = {}
+        self.strand_shapes: dict[int, str] = {}  # id(Curves) -> its strands shape: instances share it
         # (kind, source name) -> the name written (`_safe`, unique per kind); the
         # scene's own names are registered first, in sorted order, so that they
         # keep the plain form and the result does not depend on the writing order
@@ -105,10 +111,12 @@ class _Writer:
         self.lines.append(f"{name} = {value}")
 
     # ---------------------------------------------------------------- values
-    def colour(self, v, what: str, scale: float = 1.0) -> str:
-        """A constant colour as LuxCore numbers, times `scale`."""
+    def colour(self, v, what: str, scale: float = 1.0, kind: str = "reflectance") -> str:
+        """A constant colour as LuxCore numbers, times `scale`; `kind` says
+        how a sampled spectrum becomes RGB (assets/spectra.py
+        `spectrum_to_rgb`: ``reflectance``, ``emission`` or ``ior``)."""
         if scale != 1.0:
-            text = self.colour(v, what)
+            text = self.colour(v, what, kind=kind)
             return nums(float(x) * scale for x in text.split())
         if isinstance(v, bool):
             v = float(v)
@@ -130,7 +138,12 @@ class _Writer:
             self.warn("approximated", f"{what}: blackbody {v.kelvin:g} K written as RGB")
             return nums(rgb.as_tuple())
         if isinstance(v, SampledSpectrum):
-            rgb = sem.sampled_to_rgb(v.wavelengths, v.values)
+            rgb = RGB(*(max(c, 0.0) for c in spectrum_to_rgb(v.wavelengths, v.values, kind)))
+            y = sem.lux_luminance(rgb)  # sRGB's Y weights, as luxrays' Spectrum::Y()
+            if kind == "emission" and y > 0:
+                # a light's spectrum is taken at luminance 1, as pbrt-v4 does
+                # (scene/lights.py; pbrt-v4 lights.cpp, media.cpp)
+                rgb = RGB(rgb.r / y, rgb.g / y, rgb.b / y)
             self.warn("approximated", f"{what}: a sampled spectrum written as RGB {nums(rgb.as_tuple())}")
             return nums(rgb.as_tuple())
         raise TypeError(v)
@@ -138,16 +151,16 @@ class _Writer:
     def spectrum(self, v, what: str, scale: float = 1.0) -> str:
         """A property LuxCore reads as a Spectrum (every light's colour, gain,
         ground albedo and colour): always three numbers (see `_three`)."""
-        return _three(self.colour(v, what, scale))
+        return _three(self.colour(v, what, scale, kind="emission"))
 
-    def value(self, v, what: str, default="0.5") -> str:
+    def value(self, v, what: str, default="0.5", kind: str = "reflectance") -> str:
         """A texture-valued parameter: a constant or the name of a texture."""
         if isinstance(v, T.TextureRef):
             if v.name in self.written_textures:
                 return self.id("texture", v.name)
             self.warn("dropped", f"{what}: texture '{v.name}' could not be written; the default {default} is used")
             return default
-        return self.colour(v, what)
+        return self.colour(v, what, kind=kind)
 
     def copy_file(self, path: str, folder: str) -> str:
         if path in self.copied:
@@ -173,6 +186,8 @@ class _Writer:
         c = ["# written by sceneport; LuxCore resolves names from the folder it runs in: run it here",
              f"scene.file = {quote(self.stem + '.scn')}",
              f"film.width = {o.film.width}", f"film.height = {o.film.height}"]
+        if o.film.kind not in ("rgb", "hdr", "ldr"):
+            self.warn("approximated", f"a '{o.film.kind}' film is written as an RGB film")
         kind = {"volpath": "PATHCPU", "path": "PATHCPU", "bdpt": "BIDIRCPU", "lightpath": "LIGHTCPU"}.get(
             o.integrator.kind)
         if kind is None:
@@ -285,6 +300,8 @@ class _Writer:
         for name in sorted(self.scene.media):
             med = self.scene.media[name]
             pre = f"scene.volumes.{self.id('volume', name)}."
+            if isinstance(med, V.GridMedium) and self.grid_volume(name, med, pre):
+                continue
             if not isinstance(med, V.HomogeneousMedium) or med.preset:
                 if isinstance(med, V.UnknownMedium) and med.source_format == "luxcore":
                     self.put(pre + "type", quote(med.type))
@@ -307,11 +324,61 @@ class _Writer:
                 self.put(pre + "absorption", self.colour(med.sigma_a, what, med.scale))
                 self.put(pre + "scattering", self.colour(med.sigma_s, what, med.scale))
                 self.put(pre + "asymmetry", nums((med.g,) * 3))
+                if med.g != 0:
+                    # slg/volumes/volume.cpp SchlickScatter: k = 1.55 g - 0.55 g^3,
+                    # same sign as g (measured: tests/test_luxcore_media.py)
+                    self.diags.add("approximated", f"{what}: LuxCore's phase function is Schlick's approximation "
+                                   f"of Henyey-Greenstein g {med.g:g}", None, "note", FMT)
                 # LuxCore's default is single scattering (slg/volumes/homogenous.cpp);
                 # other renderers' media scatter multiply
                 self.put(pre + "multiscattering", "0" if getattr(med, "single_scattering", False) else "1")
             if not _is_zero(med.emission):
-                self.put(pre + "emission", self.colour(med.emission, what, med.emission_scale))
+                self.put(pre + "emission", self.colour(med.emission, what, med.emission_scale, kind="emission"))
+
+    def grid_volume(self, name: str, med: V.GridMedium, pre: str) -> bool:
+        """A grid medium as a `heterogeneous` volume (slg/scene/parsevolumes.cpp)
+        whose absorption and scattering are `scale` textures of one
+        `densitygrid` (parsetextures.cpp) and the coefficients; False when the
+        grid cannot be had (then the caller writes its fallback)."""
+        from ...assets.volgrid import writable_density
+        what = f"medium '{name}'"
+        density = writable_density(med, self.scene, what, lambda code, message, severity:
+                                   self.diags.add(code, message, None, severity, FMT), to_pbrt=False)
+        if density is None:
+            return False
+        if med.preset:
+            self.warn("approximated", f"{what}: the measured preset '{med.preset}' is not written; its coefficients are")
+        tex = self.id("texture", f"{name}_density")
+        tpre = f"scene.textures.{tex}."
+        nz, ny, nx = density.shape
+        self.put(tpre + "type", '"densitygrid"')
+        self.put(tpre + "nx", str(nx))
+        self.put(tpre + "ny", str(ny))
+        self.put(tpre + "nz", str(nz))
+        # clamp: inside the box every lookup is the canonical one (see
+        # densitygrid.py); outside it LuxCore repeats the border values where
+        # pbrt's grid is empty, which only shows if the medium's shape is larger
+        self.put(tpre + "wrap", '"clamp"')
+        self.put(tpre + "storage", '"float"')  # the default "auto" stores halves
+        self.put(tpre + "data", fmt_array(np.asarray(density, dtype=np.float64)))
+        self.put(tpre + "mapping.type", '"globalmapping3d"')
+        w2t = dg.world_to_texture(med.transform, med.p0, med.p1, density.shape)
+        self.put(tpre + "mapping.transformation", nums(w2t.T.ravel()))  # column by column
+        for key, coeff in (("absorption", med.sigma_a), ("scattering", med.sigma_s)):
+            stex = self.id("texture", f"{name}_{key}")
+            self.put(f"scene.textures.{stex}.type", '"scale"')
+            self.put(f"scene.textures.{stex}.texture1", tex)
+            self.put(f"scene.textures.{stex}.texture2", self.colour(coeff, what, med.scale))
+            self.put(pre + key, stex)
+        self.put(pre + "type", '"heterogeneous"')
+        self.put(pre + "asymmetry", nums((med.g,) * 3))
+        size, count = dg.step_size(med.transform, med.p0, med.p1, density.shape)
+        self.put(pre + "steps.size", num(size))
+        self.put(pre + "steps.maxcount", str(count))
+        self.put(pre + "multiscattering", "0" if getattr(med, "single_scattering", False) else "1")
+        if not _is_zero(med.emission):
+            self.put(pre + "emission", self.colour(med.emission, what, med.emission_scale))
+        return True
 
     # ---------------------------------------------------------------- textures
     def textures(self) -> None:
@@ -331,8 +398,9 @@ class _Writer:
             self.warn("dropped", f"texture '{name}' refers to textures that cannot be written")
 
     def _deps_ready(self, tex) -> bool:
-        for attr in ("tex", "scale", "tex1", "tex2", "amount", "value"):
-            v = getattr(tex, attr, None)
+        refs = [getattr(tex, attr, None) for attr in ("tex", "scale", "tex1", "tex2", "amount", "value")]
+        refs += list(getattr(tex, "params", {}).values())  # a procedural's texture parameters
+        for v in refs:
             if isinstance(v, T.TextureRef) and v.name not in self.written_textures and v.name in self.scene.textures:
                 return False
         return True
@@ -387,14 +455,74 @@ class _Writer:
             self.put(pre + "texture2", self.value(tex.tex2, what, "0"))
             if tex.dimension == 2:
                 self.mapping(pre, tex.mapping, what)
-        elif isinstance(tex, T.ProceduralTexture) and tex.source_format == "luxcore":
-            self.put(pre + "type", quote(tex.type))
-            for k in sorted(tex.params):
-                self.put(pre + k, " ".join(tex.params[k]))
+            else:
+                self.mapping3d(pre, tex.mapping, what)
+        elif isinstance(tex, T.ProceduralTexture):
+            if not self.procedural(name, pre, tex, what):
+                return
         else:
             self.warn("dropped", f"{what}: {getattr(tex, 'type', type(tex).__name__)} has no LuxCore equivalent")
             return
         self.written_textures.add(name)
+
+    def procedural(self, name: str, pre: str, tex: T.ProceduralTexture, what: str) -> bool:
+        """A procedural texture through passes/procedural.py; False when it
+        was written as something else (or dropped)."""
+        tr = proc.translate(tex, "luxcore")
+        if tr is None:
+            fb = proc.fallback(tex, "luxcore")
+            if fb is not None:
+                self.warn(fb[1], f"{what}: {fb[2]}")
+                self.texture(name, fb[0])
+            else:
+                self.warn("dropped", f"{what}: {tex.source_format} procedural '{tex.type}' has no LuxCore "
+                          "equivalent")
+            return False
+        cls, params, mapping = tr
+        self.put(pre + "type", quote(cls))
+        spec = proc.spec_of("luxcore", cls)
+        kinds = {proc.param_name(p, "luxcore"): p.kind for p in spec.params} if spec is not None else {}
+        for k in sorted(params):
+            val = params[k]
+            if spec is None or " " in k:  # kept verbatim (LuxCore's own raw values)
+                if " " in k:
+                    self.warn("unused-parameter", f"{what}: parameter '{k}' of {tex.source_format} is not written")
+                    continue
+                self.put(pre + k, " ".join(val))
+            elif kinds.get(k) == "int":
+                self.put(pre + k, str(int(val)))
+            elif kinds.get(k) == "float":
+                self.put(pre + k, num(float(val)))
+            else:
+                self.put(pre + k, self.value(val, what))
+        if spec is None:
+            return True
+        if spec.solid:
+            self.mapping3d(pre, mapping, what)
+        elif spec.canon == "bilerp":
+            m = mapping
+            if (m.kind, m.su, m.sv, m.du, m.dv) != ("uv", 1.0, 1.0, 0.0, 0.0):
+                self.warn("approximated", f"{what}: LuxCore's bilerp has no uv mapping; the mapping is dropped")
+        else:
+            if mapping.kind != "uv":
+                self.warn("approximated", f"{what}: a {mapping.kind} mapping written as uv mapping")
+            scale, delta = proc.luxcore_uv_mapping(mapping)
+            self.put(pre + "mapping.type", '"uvmapping2d"')
+            self.put(pre + "mapping.uvscale", nums(scale))
+            self.put(pre + "mapping.uvdelta", nums(delta))
+        return True
+
+    def mapping3d(self, pre: str, m: T.UVMapping, what: str) -> None:
+        """A solid texture's mapping: W (p_tex = W @ p) as `transformation`
+        (slg/textures/mapping/mapping.cpp)."""
+        kinds = {"3d": "globalmapping3d", "planar": "globalmapping3d", "uv3d": "uvmapping3d",
+                 "local3d": "localmapping3d"}
+        mtype = kinds.get(m.kind)
+        if mtype is None:
+            self.warn("approximated", f"{what}: a {m.kind} mapping of a solid texture written as global")
+            mtype = "globalmapping3d"
+        self.put(pre + "mapping.type", quote(mtype))
+        self.put(pre + "mapping.transformation", nums(proc.solid_w2t(m).T.ravel()))  # column by column
 
     # ---------------------------------------------------------------- materials
     def roughness(self, pre: str, r: M.Roughness, what: str) -> None:
@@ -441,18 +569,89 @@ class _Writer:
             # the preset's blue is 5-9% high for gold and copper, n/k within 1.5%
             rgb_eta, rgb_k = sem.spectrum_rgb(eta), sem.spectrum_rgb(k)
             if rgb_eta is None and isinstance(eta, SampledSpectrum):
-                rgb_eta = sem.sampled_to_rgb(eta.wavelengths, eta.values)
+                rgb_eta = RGB(*spectrum_to_rgb(eta.wavelengths, eta.values, "ior"))
             if rgb_k is None and isinstance(k, SampledSpectrum):
-                rgb_k = sem.sampled_to_rgb(k.wavelengths, k.values)
+                rgb_k = RGB(*spectrum_to_rgb(k.wavelengths, k.values, "ior"))
             if rgb_eta is not None and rgb_k is not None and not isinstance(eta, (RGB, float, int)):
                 self.warn("approximated", f"{what}: conductor spectra written as RGB n/k")
             self.put(pre + "n", self.value(rgb_eta if rgb_eta is not None else eta, what))
             self.put(pre + "k", self.value(rgb_k if rgb_k is not None else k, what))
         self.roughness(pre, mat.roughness, what)
 
+    def squared(self, v, what: str) -> str:
+        """alpha = roughness^2 (Burley), for a number or a texture."""
+        if isinstance(v, (int, float)):
+            return num(float(v) ** 2)
+        tex = self.value(v, what, "0.5")
+        sq = f"{tex}__squared"
+        if sq not in self.squares:
+            # put here, after the textures: LuxCore defines textures in the
+            # order their names first appear, and this one uses `tex`
+            self.squares.add(sq)
+            self.put(f"scene.textures.{sq}.type", '"scale"')
+            self.put(f"scene.textures.{sq}.texture1", tex)
+            self.put(f"scene.textures.{sq}.texture2", tex)
+        return sq
+
+    def principled(self, pre: str, mat: M.Principled, what: str) -> None:
+        """The principled BSDF as glossy2 (its dielectric part) mixed by
+        `metallic` with a metal2 of the base colour. Not LuxCore's disney:
+        pyluxcore 2.11's DisneyMaterial::Evaluate multiplies DisneyEvaluate's
+        f*cos by cos(light) again (slg/materials/disney.cpp, "follows LuxRender
+        habit"), so every light sample is cos(theta) too dark (measured
+        against Mitsuba 3's principled: 0.87x, 0.50x, 0.26x at 30, 60 and 75
+        degrees; glossy2: 1.00x, 0.97x, 0.86x)."""
+        self.warn("approximated", f"{what}: principled written as glossy2 and metal2 mixed by metallic (LuxCore's "
+                  "disney is too dark under light sampling)")
+        for attr in ("clearcoat", "sheen", "anisotropic"):
+            if not _is_zero(getattr(mat, attr)):
+                self.warn("dropped", f"{what}: principled {attr} is not written")
+        if not (_is_zero(mat.spec_trans) and _is_zero(mat.diff_trans)):
+            self.warn("dropped", f"{what}: principled transmission is not written")
+        base = pre[len("scene.materials."):-1]
+        metallic = mat.metallic
+        parts = {}
+        if not (isinstance(metallic, (int, float)) and metallic >= 1):
+            dielectric = pre if _is_zero(metallic) else f"scene.materials.{base}__dielectric."
+            self.put(dielectric + "type", '"glossy2"')
+            self.put(dielectric + "kd", self.value(mat.base_color, what))
+            spec, tint = mat.specular, mat.specular_tint
+            if isinstance(spec, (int, float)) and _is_zero(tint):
+                self.put(dielectric + "ks", num(0.08 * float(spec)))  # Burley: F0 = 0.08 specular
+            else:
+                self.warn("approximated", f"{what}: a textured or tinted principled specular written as ks 0.04")
+                self.put(dielectric + "ks", "0.04")
+            alpha = self.squared(mat.roughness, what)
+            self.put(dielectric + "uroughness", alpha)
+            self.put(dielectric + "vroughness", alpha)
+            parts["dielectric"] = dielectric
+        if not _is_zero(metallic):
+            metal = pre if "dielectric" not in parts else f"scene.materials.{base}__metal."
+            alpha = self.squared(mat.roughness, what)
+            tex = f"{metal[len('scene.materials.'):-1]}__fresnel"
+            self.lines_before.append(f'scene.textures.{tex}.type = "fresnelcolor"')
+            self.lines_before.append(f"scene.textures.{tex}.kr = {self.value(mat.base_color, what, '0.5')}")
+            self.put(metal + "type", '"metal2"')
+            self.put(metal + "fresnel", tex)
+            self.put(metal + "uroughness", alpha)
+            self.put(metal + "vroughness", alpha)
+            parts["metal"] = metal
+        if len(parts) == 2:
+            # LuxCore's mix amount weights material2 (FORMAT-FACTS "Mix weights")
+            self.put(pre + "type", '"mix"')
+            self.put(pre + "material1", quote(parts["dielectric"][len("scene.materials."):-1]))
+            self.put(pre + "material2", quote(parts["metal"][len("scene.materials."):-1]))
+            self.put(pre + "amount", self.value(metallic, what))
+
     def material_body(self, name: str, mat: M.Material) -> None:
         pre = f"scene.materials.{self.id('material', name)}."
         what = f"material '{name}'"
+        if isinstance(mat, M.Hair):
+            # no hair bsdf: a diffuse of the fibre's colour (formats/hair.py)
+            from ..hair import as_diffuse
+            mat = as_diffuse(mat)
+            self.warn("approximated", f"{what}: no hair material; written as a diffuse of the fibre's colour "
+                      f"{tuple(round(c, 4) for c in mat.reflectance.as_tuple())}")
         if isinstance(mat, M.Diffuse):
             rough = not (isinstance(mat.sigma, (int, float)) and mat.sigma == 0)
             self.put(pre + "type", '"roughmatte"' if rough else '"matte"')
@@ -502,15 +701,26 @@ class _Writer:
         elif isinstance(mat, M.DiffuseTransmission):
             self.put(pre + "type", '"mattetranslucent"')
             s = mat.scale
-            self.put(pre + "kr", self.value(_scaled(mat.reflectance, s) if isinstance(s, (int, float)) else
-                                            mat.reflectance, what))
-            self.put(pre + "kt", self.value(_scaled(mat.transmittance, s) if isinstance(s, (int, float)) else
-                                            mat.transmittance, what))
+            reflectance = _scaled(mat.reflectance, s) if isinstance(s, (int, float)) else mat.reflectance
+            self.put(pre + "kr", self.value(reflectance, what))
+            # LuxCore renders t = kt (1 - kr) (semantics.py): kt = T / (1 - R)
+            transmittance = _scaled(mat.transmittance, s) if isinstance(s, (int, float)) else mat.transmittance
+            kt, exact = sem.luxcore_kt_for(sem.constant_of(reflectance, self.scene.textures),
+                                           sem.constant_of(transmittance, self.scene.textures))
+            if not exact and not isinstance(kt, (int, float, RGB)):
+                kt = transmittance  # a texture: written as it is
+            if not exact:
+                why = ("reflectance + transmittance above 1, kt clamped to 1" if isinstance(kt, (int, float, RGB))
+                       else "a textured transmittance is written as kt")
+                self.warn("approximated", f"{what}: LuxCore's mattetranslucent transmits kt (1 - kr); {why}")
+            self.put(pre + "kt", self.value(kt, what))
         elif isinstance(mat, M.TwoSided):
             self.put(pre + "type", '"twosided"')
             self.put(pre + "frontmaterial", quote(self.id("material", mat.front)))
             self.put(pre + "backmaterial", quote(self.id("material", mat.back or mat.front)))
-        elif isinstance(mat, M.Principled):
+        elif isinstance(mat, M.Principled) and self.scene.source_format != "luxcore":
+            self.principled(pre, mat, what)
+        elif isinstance(mat, M.Principled):  # LuxCore's own disney, kept as authored
             self.put(pre + "type", '"disney"')
             for key, attr in (("basecolor", "base_color"), ("metallic", "metallic"), ("roughness", "roughness"),
                               ("specular", "specular"), ("speculartint", "specular_tint"),
@@ -583,14 +793,16 @@ class _Writer:
             self.material_body(name, self.scene.materials.get(base) or M.Diffuse())
         what = f"shape '{shape.name or index}'"
         if em is not None:
-            self.put(pre + "emission", self.value(em.radiance, what, "1"))
+            self.put(pre + "emission", self.value(em.radiance, what, "1", kind="emission"))
             gain = em.scale
             if gain != 1.0:
                 self.put(pre + "emission.gain", nums((gain,) * 3))
             if em.power is not None:
-                # L = colour*gain*P*eff/(Y*pi*A): pbrt-v4's power definition (semantics.py)
+                # L = colour*gain*P/(pi*A), pbrt-v4's and the canonical power, is
+                # LuxCore's without its division by Y(colour) (semantics.py)
                 self.put(pre + "emission.power", num(em.power))
                 self.put(pre + "emission.efficiency", "1")
+                self.put(pre + "emission.normalizebycolor", "0")
             # slg/lights/trianglelight.cpp IsDirectLightSamplingEnabled: with the
             # default AUTO, a mesh of more than 24 triangles is never sampled as a
             # light, only hit (a tessellated sphere light then lights the scene
@@ -631,6 +843,13 @@ class _Writer:
         if isinstance(shape, S.Disk):
             self.diags.add("approximated", f"shape '{shape.name}': disk written as a triangle mesh", None, "note", FMT)
             return tessellate_disk(shape.radius, shape.inner_radius, shape.height)
+        if isinstance(shape, S.Cylinder):
+            self.diags.add("approximated", f"shape '{shape.name}': cylinder written as a triangle mesh "
+                           "(LuxCore has no analytic cylinder)", None, "note", FMT)
+            return tessellate_cylinder(shape.radius, shape.z_min, shape.z_max, shape.phi_max)
+        if isinstance(shape, S.SubdivisionSurface) and shape.rule == "luxcore":  # with uvs (see `shapes`)
+            from ...passes.luxcore_subdiv import opensubdiv_loop
+            return opensubdiv_loop(shape.mesh, shape.levels)
         if isinstance(shape, S.SubdivisionSurface):
             self.warn("approximated", f"shape '{shape.name}': subdivision surface written as its control mesh")
             return shape.mesh
@@ -647,12 +866,10 @@ class _Writer:
         idx = np.asarray(mesh.indices)
         if shape.reverse_orientation:
             idx = idx[:, ::-1]  # LuxCore has no reverse-orientation flag: flip the winding
-        uvs = None
-        if mesh.uvs is not None:
-            uvs = np.array(mesh.uvs, dtype=np.float64)
-            uvs[:, 1] = 1.0 - uvs[:, 1]  # LuxCore v = 0 is the top row
         rel = self.out.unique(f"meshes/{_safe(label)}.ply")
-        write_ply(self.out.path(rel), mesh.positions, idx, mesh.normals, uvs, uv_names=("s", "t"))
+        # LuxCore v = 0 is the top row: flipped block by block, no copy
+        write_ply(self.out.path(rel), mesh.positions, idx, mesh.normals, mesh.uvs, uv_names=("s", "t"),
+                  flip_v=mesh.uvs is not None)
         self.mesh_files[key] = rel
         return rel
 
@@ -674,8 +891,12 @@ class _Writer:
         for i, (shape, xf) in enumerate(entries):
             if shape.transform_end is not None:
                 self.warn("dropped", f"shape '{shape.name}': motion blur is not written")
-            mesh = self.mesh_of(shape)
-            if mesh is None:
+            curves = isinstance(shape, S.Curves)
+            # pyluxcore 2.11 aborts ("malloc(): invalid size") on a subdiv whose
+            # source mesh has uvs (measured, inline and PLY): those get the triangles
+            native = isinstance(shape, S.SubdivisionSurface) and shape.rule == "luxcore" and shape.mesh.uvs is None
+            mesh = None if curves or native else self.mesh_of(shape)
+            if mesh is None and not (curves or native):
                 continue
             # the i-th entry: a repeated source name (instances) gets its position
             name = self.id("object", f"{shape.name}_{i}" if shape.name in used else shape.name or f"shape{i}")
@@ -685,11 +906,64 @@ class _Writer:
             pre = f"scene.objects.{name}."
             # objects after every texture and material line, as LuxCore's own files
             # are laid out (definitions before their users)
-            self.object_lines.append(f"{pre}ply = {quote(self.ply_for(shape, mesh, name))}")
+            if curves:
+                self.object_lines.append(f"{pre}shape = {quote(self.strands(shape, name))}")
+            elif isinstance(shape, S.SubdivisionSurface) and shape.rule == "luxcore":
+                self.object_lines.append(f"{pre}shape = {quote(self.subdiv(shape, name))}")
+            else:
+                self.object_lines.append(f"{pre}ply = {quote(self.ply_for(shape, mesh, name))}")
             self.object_lines.append(f"{pre}material = {quote(self.id('material', mat))}")
             if not np.allclose(xf, np.eye(4)):
                 self.object_lines.append(f"{pre}transformation = "
                                          f"{nums(np.asarray(xf, dtype=np.float64).T.reshape(-1))}")
+
+    def subdiv(self, shape: S.SubdivisionSurface, name: str) -> str:
+        """LuxCore's own `subdiv` shape over its control mesh: the same
+        surface only for a SubdivisionSurface of rule "luxcore" (slg/shapes/
+        subdiv.cpp; scene/shapes.py)."""
+        written = self.__dict__.setdefault("_subdiv_written", {})  # (mesh, levels, flip) -> shape name
+        key = (id(shape.mesh), shape.levels, shape.reverse_orientation)
+        if key in written:
+            return written[key]
+        src, sub = self.id("shape", f"{name}_control"), self.id("shape", name)
+        self.put(f"scene.shapes.{src}.type", '"mesh"')
+        self.put(f"scene.shapes.{src}.ply", quote(self.ply_for(shape, shape.mesh, f"{name}_control")))
+        self.put(f"scene.shapes.{sub}.type", '"subdiv"')
+        self.put(f"scene.shapes.{sub}.source", quote(src))
+        self.put(f"scene.shapes.{sub}.maxlevel", str(int(shape.levels)))
+        written[key] = sub
+        return sub
+
+    def strands(self, shape: S.Curves, name: str) -> str:
+        """A `strands` shape (slg/shapes/strands.cpp): a Cem Yuksel .hair file
+        whose points are joined by straight tubes ("solid" tessellation, 12
+        sides) of radius thickness / 2. The curves are sampled into 8 straight
+        pieces per segment; LuxCore's curves are tubes (pbrt flat curves too)."""
+        if id(shape) in self.strand_shapes:
+            return self.strand_shapes[id(shape)]
+        offsets = curves_io.offsets_of(shape.points, shape.curve_offsets)
+        widths = curves_io.point_widths(shape)
+        what = f"shape '{shape.name or name}'"
+        straight = curves_io.as_polylines(shape.points, widths, offsets, shape.basis, shape.degree)
+        if straight is not None:  # polylines already (strands read back): exact
+            pts, widths, off = straight
+        else:
+            pts, widths, off = curves_io.to_polylines(shape.points, widths, offsets, shape.basis, shape.degree)
+            self.warn("approximated", f"{what}: curves written as LuxCore strands: 8 straight tube pieces per curve "
+                      "segment")
+        if shape.curve_type != "cylinder":
+            self.warn("approximated", f"{what}: {shape.curve_type} curves written as LuxCore's tubes (same "
+                      "silhouette, tube shading)")
+        rel = self.out.unique(f"curves/{_safe(name)}.hair")
+        curves_io.write_cyhair(self.out.path(rel), pts, widths, off)
+        sid = self.id("shape", name)
+        pre = f"scene.shapes.{sid}."
+        self.put(pre + "type", '"strands"')
+        self.put(pre + "file", quote(rel))
+        self.put(pre + "tessellation.type", '"solid"')
+        self.put(pre + "tessellation.solid.sidecount", "12")
+        self.strand_shapes[id(shape)] = sid
+        return sid
 
     # ---------------------------------------------------------------- lights
     def lights(self) -> None:
@@ -704,8 +978,10 @@ class _Writer:
             if isinstance(light, L.PointLight):
                 self.put(pre + "type", '"point"')
                 self.put(pre + "position", nums(m[:3, 3]))
-                # slg/lights/pointlight.cpp: the intensity is gain*color/(4 pi)
-                self.put(pre + "color", self.spectrum(light.intensity, what, light.scale * 4.0 * math.pi))
+                # slg/lights/pointlight.cpp: the intensity is gain*color/(4 pi), or
+                # with power gain*color*P/(4 pi), the canonical one
+                four_pi = 1.0 if light.power is not None else 4.0 * math.pi
+                self.put(pre + "color", self.spectrum(light.intensity, what, light.scale * four_pi))
                 self._power(pre, light)
             elif isinstance(light, L.SpotLight):
                 self.put(pre + "type", '"spot"')
@@ -755,6 +1031,9 @@ class _Writer:
                              else "0")
                 if light.model != "hosek-wilkie":
                     self.warn("approximated", f"{what}: a {light.model} sky written as LuxCore's sky2")
+            elif isinstance(light, (L.GoniometricLight, L.ProjectionLight)):
+                if not self.image_light(pre, light, what):
+                    continue
             elif isinstance(light, L.UnknownLight) and light.source_format == "luxcore":
                 self.put(pre + "type", quote(light.type))
                 for k in sorted(light.params):
@@ -798,10 +1077,49 @@ class _Writer:
             self.warn("dropped", f"{what}: the coloured gain of the source sun is not written")
         return nums(gain)
 
+    def image_light(self, pre: str, light, what: str) -> bool:
+        """A goniometric light as LuxCore's mappoint, a projection light as
+        its projection light: the inverses of the reader's `mappoint` and
+        `projection` (their docstrings give the frames and the scale)."""
+        from .read import _sphere_mean
+        if not light.filename:
+            self.warn("dropped", f"{what}: an image light without an image is not written")
+            return False
+        src = light.filename if os.path.isabs(light.filename) else os.path.join(self.scene.base_dir, light.filename)
+        if not os.path.exists(src):
+            self.warn("missing-file", f"{what}: image '{light.filename}' does not exist; not written")
+            return False
+        # LuxCore decodes every image with gamma 2.2 unless told: float files are linear
+        gamma = 1.0 if os.path.splitext(src)[1].lower() in (".exr", ".hdr", ".pfm") else sem.LUXCORE_IMAGE_GAMMA
+        m = np.asarray(light.transform, dtype=np.float64)
+        if isinstance(light, L.GoniometricLight):
+            swap_yz = np.array([[1.0, 0, 0, 0], [0, 0, 1, 0], [0, 1, 0, 0], [0, 0, 0, 1]])
+            factor = 4.0 * math.pi * 4.0 * math.pi * _sphere_mean(src, gamma)
+            self.put(pre + "type", '"mappoint"')
+            self.put(pre + "color", self.spectrum(light.intensity, what, light.scale * factor))
+            xf = m @ swap_yz
+        else:
+            # CoordinateSystem((0, 0, 1)) gives du = +y, dv = +x: F = that frame, its own inverse
+            frame = np.array([[0.0, 1, 0, 0], [1, 0, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]])
+            self.put(pre + "type", '"projection"')
+            self.put(pre + "gain", self.spectrum(light.intensity, what, light.scale))
+            self.put(pre + "fov", num(light.fov))
+            self.put(pre + "target", "0 0 1")
+            xf = m @ frame
+        self.put(pre + "mapfile", quote(self.copy_file(light.filename, "textures")))
+        self.put(pre + "gamma", num(gamma))
+        self.put(pre + "transformation", nums(xf.T.reshape(-1)))
+        if light.power is not None:
+            self._power(pre, light)
+        return True
+
     def _power(self, pre: str, light: L.Light) -> None:
+        """A light's power: canonical (pbrt-v4) I = colour*P/k is LuxCore's
+        without its division by Y(colour) (semantics.py)."""
         if light.power is not None:
             self.put(pre + "power", num(light.power))
             self.put(pre + "efficiency", "1")
+            self.put(pre + "normalizebycolor", "0")
 
     def environment(self, pre: str, light: L.EnvironmentLight, what: str) -> None:
         if light.filename is None and light.image is not None:
@@ -916,6 +1234,26 @@ def tessellate_disk(radius: float, inner: float, height: float, n: int = 96) -> 
         idx += [(a, b, d), (a, d, c)]  # counter-clockwise seen from +z: normal +z
     nrm = np.tile([0.0, 0.0, 1.0], (len(pos), 1))
     return S.MeshData(pos, np.array(idx), nrm, None)
+
+
+def tessellate_cylinder(radius: float, z_min: float, z_max: float, phi_max: float = 360.0,
+                        n_full: int = 96) -> S.MeshData:
+    """pbrt's open cylinder (shapes/cylinder.cpp): phi from 0 to phi_max
+    (degrees), z from z_min to z_max, uv = (phi/phi_max, (z - z_min)/(z_max - z_min)),
+    normals outward; triangles wound so that the geometric normal is outward
+    too (dpdu x dpdv). Exact along z; `n_full` segments for a full turn."""
+    z0, z1 = min(z_min, z_max), max(z_min, z_max)
+    n = max(4, int(math.ceil(n_full * min(abs(phi_max), 360.0) / 360.0)))
+    ph = np.linspace(0.0, math.radians(min(abs(phi_max), 360.0)), n + 1)
+    ring = np.stack([np.cos(ph), np.sin(ph), np.zeros_like(ph)], -1)
+    pos = np.concatenate([ring * [radius, radius, 0] + [0, 0, z0], ring * [radius, radius, 0] + [0, 0, z1]])
+    nrm = np.concatenate([ring, ring])
+    u = np.linspace(0.0, 1.0, n + 1)
+    uv = np.concatenate([np.stack([u, np.zeros_like(u)], -1), np.stack([u, np.ones_like(u)], -1)])
+    j = np.arange(n)
+    a, b, c, d = j, j + 1, n + 1 + j, n + 2 + j  # (phi, z0) (phi+, z0) (phi, z1) (phi+, z1)
+    idx = np.concatenate([np.stack([a, b, c], -1), np.stack([b, d, c], -1)])
+    return S.MeshData(pos, idx, nrm, uv)
 
 
 def write(scene: Scene, out: Output, diagnostics: Diagnostics, main_name: str = "scene.cfg") -> str:

@@ -44,9 +44,11 @@ from ...scene import shapes as S
 from ...scene import textures as T
 from ...scene.scene import Scene
 from ...scene.spectra import RGB, Blackbody, NamedSpectrum, SampledSpectrum, blackbody_peak_over_luminance
+from ..luxcore.semantics import constant_of, energy_conserving_transmittance
 from ..pbrt import transforms as X
 from ..pbrt.parser import Directive, Param, ParamSet
 from ..pbrt.scene_api import DirectiveReader, keep_rest, plain, quadric, report_unused, tri_indices, window
+from ...passes import procedural as proc
 from .syntax import LxsParser
 
 FORMAT = "luxrender"
@@ -126,6 +128,7 @@ class _Reader(DirectiveReader):
         self.gs = _GState(ctm=[np.eye(4), np.eye(4)])
         self.fresnel: dict[str, _Fresnel] = {}
         self.volume_ior: dict[str, float] = {}
+        self.density_grids: dict[str, tuple] = {}  # densitygrid key -> (density, p0, p1, world_to_texture)
         self.motion: tuple[list, list, Directive] | None = None  # (times, transforms, directive)
         self.glass2_shapes: list[S.Shape] = []
         self.glass2_materials: set[str] = set()
@@ -262,10 +265,17 @@ class _Reader(DirectiveReader):
         if mtype == "mattetranslucent":  # mattetranslucent.cpp: Kr, Kt 1, sigma 0
             if v(ps, "sigma", 0.0, "float") != 0.0:
                 self.warn("dropped", "mattetranslucent Oren-Nayar \"sigma\" is not kept by the model", d.loc)
+            # MultiBSDF of Kr/pi reflection and Kt/pi transmission, both clamped to
+            # [0, 1]; energyconserving (false) makes T = Kt (1 - Kr)
+            kr, kt = v(ps, "Kr", RGB(1.0, 1.0, 1.0)), v(ps, "Kt", RGB(1.0, 1.0, 1.0))
             if ps.bool("energyconserving", False):
-                self.warn("approximated", "mattetranslucent \"energyconserving\" is not kept", d.loc)
-            return M.DiffuseTransmission(**base, reflectance=v(ps, "Kr", RGB(1.0, 1.0, 1.0)),
-                                         transmittance=v(ps, "Kt", RGB(1.0, 1.0, 1.0)))
+                t = energy_conserving_transmittance(constant_of(kr, self.scene.textures),
+                                                    constant_of(kt, self.scene.textures))
+                if t is None:
+                    self.warn("approximated", "mattetranslucent \"energyconserving\" with a texture is not kept "
+                              "(the transmittance is Kt, not Kt (1 - Kr))", d.loc)
+                kt = kt if t is None else t
+            return M.DiffuseTransmission(**base, reflectance=kr, transmittance=kt)
         if mtype == "mix":  # mixmaterial.cpp: amount (0.5) weights namedmaterial2
             a = self._named(ps, "namedmaterial1", d)
             b = self._named(ps, "namedmaterial2", d)
@@ -355,11 +365,58 @@ class _Reader(DirectiveReader):
             ps.string("aamode")
         elif cls == "blackbody":  # textures/blackbody.cpp; read as peak-normalised (not checked)
             tex = T.ConstantTexture(key, kind, value=Blackbody(ps.float("temperature", 6500.0), "peak"))
+        elif cls == "densitygrid" and kind == "float":
+            self.density_grids[key] = self._densitygrid(name, ps, d)
+            tex = T.ProceduralTexture(key, kind, type=cls, source_format=FORMAT, params={})
+        elif proc.spec_of(FORMAT, cls) is not None:
+            tex = self._procedural(key, kind, cls, ps)
         else:
             params = keep_rest(ps)
             tex = T.ProceduralTexture(key, kind, type=cls, source_format=FORMAT, params=params)
         self.tex_keys[(kind, name)] = key
         self.scene.textures[key] = tex
+
+    def _procedural(self, key: str, kind: str, cls: str, ps: ParamSet) -> T.ProceduralTexture:
+        """fbm, marble, dots, ... with parsed values (passes/procedural.py)."""
+        spec = proc.spec_of(FORMAT, cls)
+        # marble's "float scale" and the mapping's "vector scale" share a name
+        # (lux ParamSet looks up by type): the vectors are taken out first
+        vecs = {}
+        for name in ("scale", "rotate", "translate"):
+            for p in ps.params:
+                if p.name == name and p.type == "vector" and spec.solid:
+                    p.looked_up = True
+                    vecs[name] = [float(c) for c in p.values[:3]]
+        ps = ParamSet([p for p in ps.params if not (p.looked_up and p.type == "vector" and p.name in vecs)])
+        params = {}
+        for sp in spec.params:
+            name = proc.param_name(sp, FORMAT)
+            if sp.kind == "int":
+                params[name] = ps.int(name, proc.param_default(sp, FORMAT))
+            elif sp.kind == "float":
+                params[name] = ps.float(name, proc.param_default(sp, FORMAT))
+            else:
+                params[name] = self.value(ps, name, proc.param_default(sp, FORMAT), kind)
+        if not spec.solid:
+            mapping = self._mapping(ps, flip_v=False)
+        else:
+            # core/texture.cpp TextureMapping3D::Create: world-to-texture is the CTM
+            # itself, then Apply3DTextureMappingOptions: S(1/scale) Rx Ry Rz T(-translate)
+            w2t = self.gs.ctm[0].copy()
+            if "scale" in vecs:
+                w2t = w2t @ X.scale(*(1.0 / c for c in vecs["scale"]))
+            for axis, angle in zip(np.eye(3), vecs.get("rotate", ())):
+                w2t = w2t @ X.rotate(angle, *axis)
+            if "translate" in vecs:
+                w2t = w2t @ X.translate(*(-c for c in vecs["translate"]))
+            mapping = proc.solid_mapping(w2t)
+            coords = ps.string("coordinates", "global")
+            mapping.kind = {"global": "3d", "local": "local3d", "uv": "uv3d"}.get(coords, "3d")
+            if coords not in ("global", "local", "uv"):
+                self.warn("approximated", f"texture \"{key}\": coordinates \"{coords}\" read as \"global\"",
+                          ps.find("coordinates").loc)
+        params.update(keep_rest(ps))
+        return T.ProceduralTexture(key, kind, type=cls, source_format=FORMAT, params=params, mapping=mapping)
 
     def _fresnel(self, name, cls, ps, d):
         if cls == "fresnelcolor":  # textures/fresnelcolor.cpp: Kr 0.5
@@ -499,9 +556,15 @@ class _Reader(DirectiveReader):
             n = np.linalg.norm(w)
             return tuple(float(x) for x in (w / n if n else w))
 
+        # Units: LuxRender's film is photometric (683 x the CIE integrals), the
+        # canonical sun and sky are y-bar weighted mean radiances: gain 1 is
+        # scale PREETHAM_NITS_PER_UNIT for sun and sky, LUXCORE_SKY2_SCALE for
+        # sky2's spectral Hosek-Wilkie model (assets/sky.py, Units).
+        from ...assets.sky import LUXCORE_SKY2_SCALE, PREETHAM_NITS_PER_UNIT
         if ltype in ("sun", "sunsky", "sunsky2"):
             default_dir = (0, 0, -1)  # sun.cpp, also inside sunsky (which gives the sky (0,0,1))
-            self.scene.lights.append(L.SunLight(transform=m0, scale=gain, direction=world_dir(default_dir),
+            self.scene.lights.append(L.SunLight(transform=m0, scale=gain * PREETHAM_NITS_PER_UNIT,
+                                                direction=world_dir(default_dir),
                                                 turbidity=turb, size=ps.float("relsize", 1.0), model="preetham"))
         if ltype in ("sky", "sky2", "sunsky", "sunsky2"):
             extra = {}
@@ -516,7 +579,8 @@ class _Reader(DirectiveReader):
             # lux lights/sky.cpp and sky2.cpp clamp the view angle at the
             # horizon, so the sky below it repeats the horizon colour
             # (not black, unlike Mitsuba 3's sunsky).
-            self.scene.lights.append(L.SkyLight(transform=m0, scale=gain, direction=world_dir((0, 0, 1)), turbidity=turb,
+            unit = LUXCORE_SKY2_SCALE if model == "hosek-wilkie" else PREETHAM_NITS_PER_UNIT
+            self.scene.lights.append(L.SkyLight(transform=m0, scale=gain * unit, direction=world_dir((0, 0, 1)), turbidity=turb,
                                                 up=up, model=model, params=extra, below_horizon="horizon"))
 
     def area_emission(self, ps: ParamSet, d: Directive) -> L.AreaEmission:
@@ -557,6 +621,8 @@ class _Reader(DirectiveReader):
                 self.warn("dropped", "plymesh \"smooth\" (computed vertex normals) is not kept", d.loc, "note")
             self._subdiv_params(ps, d)
             shape = S.TriangleMesh(**common, mesh=mesh)
+        elif stype == "hairfile":
+            shape = self._hairfile(ps, d, common)
         elif stype == "loopsubdiv":  # shapes/loopsubdiv.cpp: nlevels 3
             idx, pts = ps.ints("indices"), ps.vectors("P", ("point",), 3)
             if idx is None or pts is None:
@@ -573,6 +639,38 @@ class _Reader(DirectiveReader):
         if shape.material in self.glass2_materials and shape.media is not None:
             self.glass2_shapes.append(shape)
         (self.current_group.shapes if self.current_group is not None else self.scene.shapes).append(shape)
+
+    def _hairfile(self, ps: ParamSet, d: Directive, common: dict) -> S.Curves:
+        """shapes/hairfile.cpp (facts in formats/luxrender/hairfile.py)."""
+        from ...assets.curves import read_cyhair
+        from .hairfile import MESHING, TESSELLATIONS, curves_from_hair
+        fp = ps.find("filename", ("string",))
+        if fp is None:
+            raise SceneError("hairfile: needs \"string filename\"", d.loc)
+        full = self._resolve(fp.values[0])
+        if not os.path.exists(full):
+            raise SceneError(f"hairfile: hair file not found: '{fp.values[0]}'", fp.loc)
+        try:
+            data = read_cyhair(full, f"hair file '{fp.values[0]}'")
+        except SceneError as e:
+            raise SceneError(e.message, fp.loc) from None
+        self.scene.source_files.append(full)
+        tess = ps.string("tesseltype", "ribbon")
+        if tess not in TESSELLATIONS:
+            self.warn("invalid-value", f"hairfile: tessellation type '{tess}' unknown; \"ribbon\" used (as "
+                      "LuxRender does)", ps.find("tesseltype").loc)
+            tess = "ribbon"
+        for key, kind in MESHING.items():
+            ps.find(key, (kind,))  # how finely or fast the same curves are meshed
+        camera_pos = ps.find("camerapos", ("point",))
+        if not tess.startswith("solid"):
+            self.warn("approximated", "hairfile: ribbons (flat strips turned once towards \"camerapos\" or an "
+                      "arbitrary axis) read as ray-facing flat curves", (camera_pos or d).loc)
+        ps.float("gamma")  # decodes the file's colours, which are not kept (below)
+        curves, coloured = curves_from_hair(data, tess, common)
+        if coloured:
+            self.warn("dropped", "hairfile: per-point colours and transparency of the strands are not kept", fp.loc)
+        return curves
 
     def _default_material(self) -> str:
         """A shape without a material gets a default matte (core/context.cpp
@@ -838,11 +936,95 @@ class _Reader(DirectiveReader):
                     self.warn("approximated", "volume \"g\" per channel: the mean is used", d.loc)
                 g = (g.r + g.g + g.b) / 3
             med = MD.HomogeneousMedium(**common, sigma_a=col("sigma_a", 1.0), sigma_s=col("sigma_s", 0.0), g=float(g))
+        elif vtype == "heterogeneous" and self._grid_volume(name, ps, d, common):
+            return
         else:
             params = keep_rest(ps)
             self.warn("unknown-type", f"volume \"{vtype}\" has no canonical type; kept as unknown", d.loc)
             med = MD.UnknownMedium(**common, type=vtype, source_format=FORMAT, params=params)
         self.scene.media[name] = med
+
+    def _densitygrid(self, name: str, ps: ParamSet, d: Directive):
+        """textures/densitygrid.h: nx ny nz, "float density" (x fastest),
+        wrap; sample i at texture coordinate i / n like LuxCore's (see
+        luxcore/densitygrid.py). The 3D mapping (core/texture.cpp
+        TextureMapping3D::Create, pbrt-v1's convention): WorldToTexture is the
+        CTM of the Texture statement itself, not its inverse, then times
+        Scale(1 / scale), RotateX, RotateY, RotateZ (degrees) and
+        Translate(-translate) of the mapping options. (pyluxcore's ParseLXS
+        inverts the CTM, ignores these options and reads no densitygrid.)"""
+        nx, ny, nz = ps.int("nx", 1), ps.int("ny", 1), ps.int("nz", 1)
+        dens = ps.floats("density")
+        if dens is None or len(dens) != nx * ny * nz:
+            raise SceneError(f"Texture \"{name}\": densitygrid needs nx*ny*nz = {nx * ny * nz} \"float density\" values",
+                             d.loc)
+        coords = ps.string("coordinates", "global")
+        if coords != "global":
+            self.warn("approximated", f"Texture \"{name}\": densitygrid coordinates \"{coords}\" read as global", d.loc)
+        wrap = ps.string("wrap", "repeat")
+        if wrap != "clamp":  # canonical grids hold no value outside their box (canonical_grid)
+            self.warn("approximated", f"Texture \"{name}\": wrap \"{wrap}\" outside the grid's box (texture space "
+                      "0..1) is not kept", d.loc, "note")
+        w2t = np.asarray(self.gs.ctm[0], dtype=np.float64).copy()
+        opt = {k: ps.vectors(k, ("vector",), 3) for k in ("scale", "rotate", "translate")}
+        if opt["scale"] is not None:
+            w2t = w2t @ np.diag([*(1.0 / np.asarray(opt["scale"][0], dtype=np.float64)), 1.0])
+        if opt["rotate"] is not None:
+            for angle, axis in zip(opt["rotate"][0], np.eye(3)):
+                w2t = w2t @ X.rotate(float(angle), *axis)
+        if opt["translate"] is not None:
+            w2t = w2t @ X.translate(*(-np.asarray(opt["translate"][0], dtype=np.float64)))
+        from ..luxcore.densitygrid import canonical_grid
+        density, p0, p1 = canonical_grid(np.asarray(dens, dtype=np.float32).reshape(nz, ny, nx), wrap)
+        return density, p0, p1, w2t
+
+    def _grid_volume(self, name: str, ps: ParamSet, d: Directive, common: dict) -> bool:
+        """volumes/heterogeneous.cpp: sigma_a, sigma_s, g textures, "float
+        stepsize" (1). A grid medium when sigma_a and sigma_s are constants or
+        "mix" colour textures from 0 to a constant with a densitygrid as the
+        amount (textures/mix.h: Lerp(amount, tex1, tex2), not clamped, so
+        tex2 times the density); False (kept as unknown) otherwise. (A colour
+        "scale" of a float texture does not work in LuxRender v1:
+        textures/scale.h looks for a float texture named "tex1".)"""
+        parts = {}
+        for n in ("sigma_a", "sigma_s"):
+            p = ps.find(n, ("color", "texture", "float"))
+            if p is None or p.type != "texture":
+                parts[n] = (None, 0.0 if p is None else self.colour(p), None)
+                continue
+            key = self.tex_keys.get(("spectrum", p.values[0]))
+            tex = self.scene.textures.get(key)
+            if not (isinstance(tex, T.MixTexture) and isinstance(tex.amount, T.TextureRef)
+                    and tex.amount.name in self.density_grids and constant_zero(tex.tex1)
+                    and not isinstance(tex.tex2, T.TextureRef)):
+                return False
+            parts[n] = (tex.amount.name, tex.tex2, key)
+        grids = {g for g, _, _ in parts.values() if g is not None}
+        if not grids:
+            return False
+        grid = parts["sigma_s"][0] or parts["sigma_a"][0]
+        if len(grids) > 1:
+            self.warn("approximated", f"volume \"{name}\": sigma_a and sigma_s use different grids; the sigma_s grid "
+                      "is read for both", d.loc)
+        for n, (g, value, _) in parts.items():
+            if g is None and value != 0.0 and value != RGB(0, 0, 0):
+                self.warn("approximated", f"volume \"{name}\": the constant {n} is read as scaled by the density grid",
+                          d.loc)
+        gp = ps.find("g", ("color", "float"))
+        g = 0.0 if gp is None else self.colour(gp)
+        if isinstance(g, RGB):
+            if not (g.r == g.g == g.b):
+                self.warn("approximated", "volume \"g\" per channel: the mean is used", d.loc)
+            g = (g.r + g.g + g.b) / 3
+        ps.float("stepsize", 1.0)  # ray-marching step: the medium is the same
+        density, p0, p1, w2t = self.density_grids[grid]
+        common = dict(common, transform=np.linalg.inv(w2t))
+        self.scene.media[name] = MD.GridMedium(**common, sigma_a=parts["sigma_a"][1], sigma_s=parts["sigma_s"][1],
+                                               g=float(g), density=density, p0=p0, p1=p1)
+        for _, _, key in parts.values():  # the mix and grid textures now live in the medium
+            self.scene.textures.pop(key, None)
+        self.scene.textures.pop(grid, None)
+        return True
 
     # ------------------------------------------------------------- the driver
 
@@ -885,7 +1067,10 @@ class _Reader(DirectiveReader):
         self.warn("unsupported", "SearchPath is not followed; files are looked up next to the scene", d.loc)
 
     def _d_WorldEnd(self, d):
-        pass
+        # core/context.cpp ParseEnd: the camera's volume is the exterior of
+        # the graphics state at the end of the world block
+        if self.gs.exterior is not None:
+            self.scene.options.camera.medium = self.gs.exterior
 
     def _d_Identity(self, d):
         self.gs.ctm = [np.eye(4), np.eye(4)]
@@ -945,6 +1130,7 @@ class _Reader(DirectiveReader):
             self.scene.options.params[f"luxrender:renderer:{p.type} {p.name}"] = plain(p.values)
 
     def _d_MakeNamedVolume(self, d):
+        self._world_only(d)
         self.volume(d)
 
     def _d_Volume(self, d):
@@ -954,11 +1140,20 @@ class _Reader(DirectiveReader):
 
     def _d_Interior(self, d):
         self._check_volume(d)
+        self._world_only(d)
         self.gs.interior = d.args[0] or None
 
     def _d_Exterior(self, d):
         self._check_volume(d)
+        self._world_only(d)
         self.gs.exterior = d.args[0] or None
+
+    def _world_only(self, d):
+        if not self.in_world:
+            # core/context.cpp VERIFY_WORLD: LuxRender v1 ignores these before
+            # WorldBegin (pyluxcore's ParseLXS does not); read as written
+            self.warn("approximated", f"{d.name} before WorldBegin is ignored by LuxRender v1; read as if in the "
+                      "world block", d.loc)
 
     def _check_volume(self, d):
         if d.args[0] and d.args[0] not in self.scene.media:
@@ -1003,3 +1198,7 @@ def read(path: str, diagnostics: Diagnostics | None = None) -> Scene:
     report_unused(parser, diags, FORMAT, "LuxRender v1")
     scene.diagnostics = diags
     return scene
+
+
+def constant_zero(v) -> bool:
+    return (isinstance(v, (int, float)) and v == 0) or (isinstance(v, RGB) and v == RGB(0, 0, 0))

@@ -18,6 +18,7 @@ import os
 
 import numpy as np
 
+from ...assets import sky as SKY
 from ...diagnostics import Diagnostics, SceneError
 from ...output import Output
 from ...scene import lights as L
@@ -33,7 +34,6 @@ from ..pbrt.write import (INLINE_LIMIT, _scalar_eta, fmt, fmt_array, fmt_list, n
 from .read import FORMAT, METAL_NAMES, linear_tonemap_factor, rgb_luminance
 
 FILTER_NAMES = {"point": "nearest", "bilinear": "bilinear", "trilinear": "mipmap_trilinear", "ewa": "mipmap_ewa"}
-LUX_PROCEDURALS = {"fbm", "wrinkled", "marble", "windy", "dots", "bilerp", "uv", "checkerboard", "brick", "harlequin"}
 
 
 def matrix(m) -> str:
@@ -82,9 +82,9 @@ class _Writer:
             self.note("approximated", f"{what}: spectrum '{v.name}' written as RGB")
             return tuple(rgb) if rgb else (1.0, 1.0, 1.0)
         if isinstance(v, SampledSpectrum):
-            self.note("approximated", f"{what}: a sampled spectrum written as its mean")
-            m = float(np.mean(v.values))
-            return (m, m, m)
+            from ...assets.spectra import spectrum_to_rgb
+            self.note("approximated", f"{what}: a sampled spectrum written as RGB")
+            return tuple(float(c) for c in spectrum_to_rgb(v.wavelengths, v.values, "reflectance"))
         if isinstance(v, Blackbody):
             from ...scene.spectra import blackbody_rgb
             self.note("approximated", f"{what}: a blackbody written as RGB")
@@ -157,14 +157,14 @@ class _Writer:
             ps.append(f'"float yon" [{fmt(c.far_clip)}]')
         if c.transform_end is not None:
             self.note("dropped", "camera motion is not written")
-        if c.medium:
-            self.emit(f'Exterior "{c.medium}"')
         self.directive(f'Camera "{ctype}"', ps)
         self.emit()
 
     def film(self):
         o = self.scene.options
         f = o.film
+        if f.kind not in ("rgb", "hdr", "ldr"):
+            self.note("approximated", f"a '{f.kind}' film is written as an RGB fleximage film")
         ps = [f'"integer xresolution" [{f.width}]', f'"integer yresolution" [{f.height}]',
               f'"string filename" ["{os.path.splitext(os.path.basename(f.filename or "luxout"))[0]}"]',
               f'"integer haltspp" [{o.sampler.spp}]']
@@ -248,6 +248,8 @@ class _Writer:
             if isinstance(med, MD.UnknownMedium) and med.source_format == FORMAT:
                 self.directive(f'MakeNamedVolume "{name}" "{med.type}"', [_raw(k, v) for k, v in med.params.items()])
                 continue
+            if isinstance(med, MD.GridMedium) and self.grid_volume(name, med):
+                continue
             if not isinstance(med, MD.HomogeneousMedium):
                 self.note("approximated", f"medium \"{name}\" ({type(med).__name__}) written as homogeneous")
             if med.preset:
@@ -259,6 +261,47 @@ class _Writer:
             self.directive(f'MakeNamedVolume "{name}" "homogeneous"', ps)
         if self.scene.media:
             self.emit()
+
+    def grid_volume(self, name: str, med: MD.GridMedium) -> bool:
+        """A grid medium as LuxRender v1 holds it: a "densitygrid" float
+        texture (textures/densitygrid.h), "mix" colour textures from 0 to the
+        coefficients with it as the amount (textures/mix.h), and a "heterogeneous" volume
+        (volumes/heterogeneous.cpp). The 3D mapping's WorldToTexture is the
+        CTM of the Texture statement (core/texture.cpp; see read.py
+        _densitygrid), so the CTM written is world-to-texture. False when the
+        grid cannot be had."""
+        from ...assets.volgrid import writable_density
+        from ..luxcore import densitygrid as dg
+        density = writable_density(med, self.scene, f"medium \"{name}\"", self.note, to_pbrt=False)
+        if density is None:
+            return False
+        if med.preset:
+            self.note("approximated", f"medium \"{name}\" preset \"{med.preset}\" is not written")
+        self.note("unsupported", f"medium \"{name}\": pyluxcore's ParseLXS reads no densitygrid texture; "
+                  "LuxRender v1 does", "note")
+        nz, ny, nx = density.shape
+        w2t = dg.world_to_texture(med.transform, med.p0, med.p1, density.shape)
+        grid = f"{name}_density"
+        self.emit("TransformBegin")
+        self.emit(f"    Transform [{matrix(w2t)}]")
+        self.directive(f'    Texture "{grid}" "float" "densitygrid"',
+                       [f'"integer nx" [{nx}]', f'"integer ny" [{ny}]', f'"integer nz" [{nz}]',
+                        f'"float density" [{fmt_array(np.asarray(density, dtype=np.float64))}]',
+                        '"string wrap" ["clamp"]', '"string coordinates" ["global"]'])
+        self.emit("TransformEnd")
+        ps = []
+        for key, coeff in (("sigma_a", med.sigma_a), ("sigma_s", med.sigma_s)):
+            tex = f"{name}_{key}"
+            value = tuple(x * med.scale for x in self.colour(coeff, f"medium {name}"))
+            # textures/mix.h: Lerp(amount, 0, value) = density * value, not clamped
+            # (a colour "scale" of a float texture does not work: textures/scale.h)
+            self.directive(f'Texture "{tex}" "color" "mix"',
+                           [f'"texture amount" ["{grid}"]', '"color tex1" [0 0 0]', f'"color tex2" [{fmt_list(value)}]'])
+            ps.append(f'"texture {key}" ["{tex}"]')
+        size, _ = dg.step_size(med.transform, med.p0, med.p1, density.shape)
+        ps += [f'"color g" [{fmt_list((med.g,) * 3)}]', f'"float stepsize" [{fmt(size)}]']
+        self.directive(f'MakeNamedVolume "{name}" "heterogeneous"', ps)
+        return True
 
     def textures(self):
         for key, tex in self.scene.textures.items():
@@ -331,18 +374,58 @@ class _Writer:
                   self.param("tex2", tex.tex2, pk, what)] + self.mapping(tex.mapping, flip_v=False)
             self.directive(head + ' "checkerboard"', ps)
         elif isinstance(tex, T.ProceduralTexture):
-            if tex.source_format != FORMAT:
-                if tex.type not in LUX_PROCEDURALS:
-                    self.note("dropped", f"{what}: procedural \"{tex.type}\" of {tex.source_format} has no LuxRender "
-                              "equivalent; a constant 0.5 is written")
-                    self.directive(head + ' "constant"', [self.param("value", 0.5, pk, what)])
-                    return
-                self.note("approximated", f"{what}: procedural \"{tex.type}\" of {tex.source_format} written with its "
-                          "parameters as they are")
-            self.directive(head + f' "{tex.type}"', [_raw(k, v) for k, v in tex.params.items()])
+            self.procedural(key, tex, head, pk, what)
         else:
             self.note("dropped", f"{what}: {type(tex).__name__} is not written; a constant 0.5 is")
             self.directive(head + ' "constant"', [self.param("value", 0.5, pk, what)])
+
+    def procedural(self, key: str, tex: T.ProceduralTexture, head: str, pk: str, what: str):
+        """A procedural texture through passes/procedural.py."""
+        from ...passes import procedural as proc
+        tr = proc.translate(tex, FORMAT)
+        if tr is None:
+            fb = proc.fallback(tex, FORMAT)
+            if fb is not None:
+                self.note(fb[1], f"{what}: {fb[2]}")
+                self.texture(key, fb[0], pk)
+                return
+            self.note("dropped", f"{what}: procedural \"{tex.type}\" of {tex.source_format} has no LuxRender "
+                      "equivalent; a constant 0.5 is written")
+            self.directive(head + ' "constant"', [self.param("value", 0.5, pk, what)])
+            return
+        cls, params, mapping = tr
+        spec = proc.spec_of(FORMAT, cls)
+        kinds = {proc.param_name(p, FORMAT): p.kind for p in spec.params} if spec is not None else {}
+        ps = []
+        for name, val in params.items():
+            if " " in name or spec is None:  # kept verbatim: "type name"
+                ps.append(_raw(name, val))
+            elif kinds.get(name) == "int":
+                ps.append(f'"integer {name}" [{int(val)}]')
+            elif kinds.get(name) == "float":
+                ps.append(f'"float {name}" [{fmt(float(val))}]')
+            else:
+                ps.append(self.param(name, val, pk, what))
+        if spec is None or not spec.solid:
+            if spec is not None:
+                ps += self.mapping(mapping, flip_v=False)
+            self.directive(head + f' "{cls}"', ps)
+            return
+        # core/texture.cpp: "global" looks up W @ p with W the CTM at the Texture
+        coords = {"3d": "global", "local3d": "local", "uv3d": "uv"}.get(mapping.kind)
+        if coords is None:
+            self.note("approximated", f"{what}: a {mapping.kind} mapping of a solid texture written as global")
+            coords = "global"
+        ps.append(f'"string coordinates" ["{coords}"]')
+        w2t = proc.solid_w2t(mapping)
+        if np.allclose(w2t, np.eye(4)):
+            self.directive(head + f' "{cls}"', ps)
+            return
+        # TransformBegin keeps the texture, which AttributeEnd would forget
+        self.emit("TransformBegin")
+        self.emit(f"    Transform [{matrix(w2t)}]")
+        self.directive(head + f' "{cls}"', ps, "    ")
+        self.emit("TransformEnd")
 
     def mapping(self, m: T.UVMapping, flip_v: bool) -> list[str]:
         ps = []
@@ -388,6 +471,12 @@ class _Writer:
                 ps.append(f'"texture bumpmap" ["{self.texture_ref(m.bump.name, "float")}"]')
         if m.normal_map:
             self.note("dropped", f"{what}: normal map is not written")
+        if isinstance(m, M.Hair):
+            # no hair bsdf: a diffuse of the fibre's colour (formats/hair.py)
+            from ..hair import as_diffuse
+            m = as_diffuse(m)
+            self.note("approximated", f"{what}: no hair material; written as a diffuse of the fibre's colour "
+                      f"{tuple(round(c, 4) for c in m.reflectance.as_tuple())}")
         if isinstance(m, M.Diffuse):
             mtype = "matte"
             ps += [self.param("Kd", m.reflectance, what=what)]
@@ -548,7 +637,8 @@ class _Writer:
             if light.model != "preetham":
                 self.note("approximated", f"sun of model {light.model} written as LuxRender's sun")
             body = [f'"vector sundir" [{fmt_list(light.direction)}]', f'"float turbidity" [{fmt(light.turbidity)}]',
-                    f'"float relsize" [{fmt(light.size)}]', f'"float gain" [{fmt(light.scale)}]']
+                    f'"float relsize" [{fmt(light.size)}]',
+                    f'"float gain" [{fmt(light.scale / SKY.PREETHAM_NITS_PER_UNIT)}]']  # read.py _sun_sky: units
             self.emit("Identity")  # sundir is transformed by the CTM
             self.directive(f'LightSource "{head}"', body)
             return
@@ -556,8 +646,9 @@ class _Writer:
             head = "sky2" if light.model == "hosek-wilkie" else "sky"
             if light.model not in ("hosek-wilkie", "preetham"):
                 self.note("approximated", f"sky of model {light.model} written as sky2")
+            unit = SKY.LUXCORE_SKY2_SCALE if head == "sky2" else SKY.PREETHAM_NITS_PER_UNIT  # read.py _sun_sky
             body = [f'"vector sundir" [{fmt_list(light.direction)}]', f'"float turbidity" [{fmt(light.turbidity)}]',
-                    f'"float gain" [{fmt(light.scale)}]']
+                    f'"float gain" [{fmt(light.scale / unit)}]']
             body += [f'"float {k[len("luxrender:"):]}" [{fmt(v)}]' for k, v in sorted(light.params.items())
                      if k.startswith("luxrender:") and head == "sky"]
             if not np.allclose(light.up, (0, 0, 1)):
@@ -724,11 +815,37 @@ class _Writer:
         if isinstance(s, S.SubdivisionSurface):
             return "loopsubdiv", [f'"integer nlevels" [{s.levels}]', f'"integer indices" [{fmt_array(s.mesh.indices)}]',
                                   f'"point P" [{fmt_array(s.mesh.positions)}]']
+        if isinstance(s, S.Curves):
+            return "hairfile", self.hairfile(s)
         if isinstance(s, S.UnknownShape) and s.source_format == FORMAT:
             return s.type, [_raw(k, v) for k, v in s.params.items()]
         self.note("dropped", f"shape {type(s).__name__}{' ' + s.type if isinstance(s, S.UnknownShape) else ''} "
                   "has no LuxRender v1 equivalent; not written")
         return None, None
+
+    def hairfile(self, c: S.Curves) -> list[str]:
+        """A `hairfile` shape and its .hair file (formats/luxrender/hairfile.py):
+        thickness = the full width; tubes ("solid", 12 sides) for cylinder
+        curves, otherwise ribbons turned towards the camera position."""
+        from ...assets.curves import write_cyhair
+        from ..luxcore.write import _safe  # a name safe as a file stem
+        from .hairfile import hair_of_curves
+        what = f"shape '{c.name or 'curves'}'"
+        pts, widths, off, tess, exact = hair_of_curves(c)
+        if not exact:
+            self.note("approximated", f"{what}: curves written as a LuxRender hairfile: 8 straight pieces per curve "
+                      "segment")
+        rel = self.out.unique(f"curves/{_safe(c.name or 'curves')}.hair")
+        write_cyhair(self.out.path(rel), pts, widths, off)
+        ps = [f'"string filename" ["{rel}"]', f'"string tesseltype" ["{tess}"]']
+        if tess == "solid":
+            ps.append('"integer solid_sidecount" [12]')
+        else:
+            eye = np.asarray(self.scene.options.camera.transform, np.float64)[:3, 3]
+            ps.append(f'"point camerapos" [{fmt_list(eye)}]')
+            self.note("approximated", f"{what}: {c.curve_type} curves written as LuxRender ribbons (strips facing "
+                      "the camera position from each strand's start)", "note")
+        return ps
 
     def mesh_shape(self, mesh: S.MeshData):
         key = id(mesh)
@@ -768,17 +885,24 @@ class _Writer:
         # and the model's dielectrics carry their own index.
         self.pre_world: list[str] = []
         self.emit("# LuxRender v1 scene written by sceneport")
-        self.volumes()
         self.camera()
         self.film()
         self.emit("WorldBegin")
         self.emit()
         world_start = len(self.lines)
+        # volumes, textures and Exterior only count inside the world block
+        # (lux core/context.cpp VERIFY_WORLD)
+        self.volumes()
         self.textures()
         self.materials()
         self.lights()
         self.shapes()
         self.lines[world_start:world_start] = self.pre_world
+        medium = self.scene.options.camera.medium
+        if medium:
+            # ParseEnd: the camera's volume is the exterior in effect at WorldEnd
+            self.emit()
+            self.emit(f'Exterior "{medium}"')
         self.emit()
         self.emit("WorldEnd")
         self.out.write_text(self.main_name, "\n".join(self.lines) + "\n")

@@ -109,9 +109,13 @@ class BsdfLowering:
                                 transmittance=v("specular_transmittance", 1.0))
         if t in ("conductor", "roughconductor"):
             return self.conductor(b, name, t == "roughconductor")
-        if t in ("plastic", "roughplastic"):
+        if t in ("plastic", "roughplastic", "pplastic"):
             eta = self.ior(b, "int_ior", "polypropylene") / self.ior(b, "ext_ior", "air")
-            rough = self.roughness(b) if t == "roughplastic" else M.Roughness()
+            rough = self.roughness(b) if t != "plastic" else M.Roughness()
+            if t == "pplastic":
+                # mitsuba3 src/bsdfs/pplastic.cpp: a polarized rough plastic (Baek
+                # et al.'s pBRDF); unpolarized, a rough plastic with the same alpha
+                self.warn("approximated", "bsdf 'pplastic' (polarized) read as roughplastic", b.loc)
             if b.bool("nonlinear", False):
                 self.warn("approximated", "plastic 'nonlinear' (internal scattering colour shift) is not kept",
                           b.props["nonlinear"].loc)
@@ -206,10 +210,33 @@ class BsdfLowering:
             self.warn("approximated", "ward read as a plastic-like coated diffuse with Beckmann roughness", b.loc)
             return M.CoatedDiffuse(**one, diffuse=v("diffuse_reflectance", 0.5), specular=v("specular_reflectance", 0.2),
                                    roughness=M.Roughness(au, av, "beckmann"), model="mitsuba-plastic")
+        if t == "hair" and not b.v06:
+            return self.hair(b, name)
         if t == "measured":
             fn = b.string("filename", "")
             return M.Measured(**one, filename=(self.find(fn, b.props["filename"].loc) or fn) if fn else fn)
         return M.Unknown(**one, type=t, source_format=self.fmt, params=self.unknown(b, "material"))
+
+    def hair(self, b: X.Plugin, name: str) -> M.Hair:
+        """mitsuba3 src/bsdfs/hair.cpp: pbrt's model with other names and
+        defaults: eumelanin 1.3, pheomelanin 0.2 (pbrt: 0), sigma_a times
+        `scale` (both per unit radius, as pbrt's), eta = int_ior (amber,
+        1.55) / ext_ior (air), longitudinal/azimuthal_roughness (beta_m/n),
+        scale_tilt in degrees (alpha)."""
+        h = M.Hair(name=name, one_sided=False,  # hair.cpp: the fibre shades from any side
+                   eta=self.ior(b, "int_ior", "amber") / self.ior(b, "ext_ior", "air"),
+                   beta_m=b.float("longitudinal_roughness", 0.3), beta_n=b.float("azimuthal_roughness", 0.3),
+                   alpha=b.float("scale_tilt", 2.0))
+        scale = b.float("scale", 1.0)
+        if b.has("sigma_a"):
+            sa = self.value(b, "sigma_a", 0.0, "spectrum", name)
+            if scale != 1.0:
+                sa = (sa.scaled(scale) if isinstance(sa, RGB) else sa * scale if isinstance(sa, (int, float))
+                      else T.TextureRef(self._scale_tex(name + ".sigma_a", sa, scale)))
+            h.sigma_a = sa
+        else:
+            h.eumelanin, h.pheomelanin = b.float("eumelanin", 1.3), b.float("pheomelanin", 0.2)
+        return h
 
     def _scale_tex(self, name, tex, s):
         self.scene.textures[name] = T.ScaleTexture(name, "float", tex=tex, scale=s)

@@ -24,6 +24,7 @@ from ...scene import textures as T
 from ...scene.scene import Scene
 from ...scene.spectra import RGB, Blackbody, NamedSpectrum, SampledSpectrum, sampled_luminance
 from . import xml as X
+from ...assets.volgrid import read_vol
 from .sky import SKY06_TO_CANONICAL, SUN06_TO_CANONICAL
 from .bsdfs import BsdfLowering, scaled
 from .presets import KNOWN
@@ -310,7 +311,7 @@ class _Reader(BsdfLowering):
                 st = _mul(coeff("sigma_t", 1.0), density)
                 ss = _mul(coeff("albedo", 0.75), st)
                 sa = _sub(st, ss)
-            if m.type == "homogeneous":
+            if m.type == "homogeneous" or not grids:  # a heterogeneous medium of constant volumes is homogeneous
                 med = MD.HomogeneousMedium(name=name, sigma_a=sa, sigma_s=ss, scale=scale, g=g)
             else:
                 med = MD.GridMedium(name=name, sigma_a=sa, sigma_s=ss, scale=scale, g=g,
@@ -320,6 +321,8 @@ class _Reader(BsdfLowering):
                       "kept as the density; the other grids are read as 1", grids[1].loc)
         if grids:
             med.transform = grids[0].transform("to_world", np.eye(4))
+            if isinstance(med, MD.GridMedium):
+                self._grid_density(med, grids[0], m.v06)
         for option in ("has_spectral_extinction", "sample_emitters", "method", "step_size"):
             if m.has(option):
                 m.get(option)  # sampling and integration choices; the medium is the same
@@ -352,11 +355,75 @@ class _Reader(BsdfLowering):
         else:
             vol.props["filename"].value = full
             self.scene.source_files.append(full)
-        for option in ("filter_type", "use_grid_bbox", "raw", "send_data", "accel", "wrap_mode", "max_value"):
+        for option in ("raw", "send_data", "accel", "max_value"):
             if vol.has(option):
-                vol.get(option)
+                vol.get(option)  # loading and sampling choices; the values are the same
+        if name == "albedo":
+            return self._grid_mean(m, vol, full)
         grids.append(vol)
         return 1.0
+
+    def _grid_mean(self, m: X.Plugin, vol: X.Plugin, full: str | None):
+        """An albedo grid, which the model cannot hold (its albedo is one
+        colour): its mean, said so."""
+        self.keep_all(vol)
+        if full is None:
+            return 0.75
+        try:
+            grid = read_vol(full).data
+        except SceneError as e:
+            self.warn("unsupported", f"medium '{m.type}': the albedo grid cannot be read ({e.message}); "
+                      "read as 0.75", vol.loc)
+            return 0.75
+        mean = [float(v) for v in np.mean(grid.reshape(-1, grid.shape[3]), axis=0)]
+        self.warn("approximated", f"medium '{m.type}': the albedo grid '{os.path.basename(full)}' is read as its "
+                  f"mean {[round(v, 4) for v in mean]}", vol.loc)
+        return RGB(*mean[:3]) if len(mean) >= 3 else mean[0]
+
+    def _grid_density(self, med: MD.GridMedium, vol: X.Plugin, v06: bool) -> None:
+        """Load the density of `med` from its gridvolume `vol` and place its box.
+
+        Mitsuba 3 (src/volumes/grid.cpp): the grid spans the unit cube of the
+        volume's space, or the file's bounding box with `use_grid_bbox`; then
+        `to_world`. Lookups are cell-centred (drjit Texture3f) and clamp at the
+        border (`wrap_mode` clamp), like pbrt's SampledGrid.
+        Mitsuba 0.6 (src/volume/gridvolume.cpp): the file's bbox (or the `min`
+        and `max` properties) then `toWorld`; sample i sits at
+        min + i (max - min) / (res - 1), on the box's corners, so the canonical
+        cell-centred box is half a cell larger on every side."""
+        if med.filename is None or not os.path.exists(med.filename):
+            return
+        try:
+            grid = read_vol(med.filename)
+        except SceneError as e:  # kept by name: a writer that needs the values says it cannot have them
+            self.warn("unsupported", f"medium '{med.name}': the grid file cannot be read ({e.message}); "
+                      "only its name is kept", vol.props["filename"].loc)
+            return
+        data = grid.data
+        if grid.channels > 1:
+            self.warn("approximated", f"medium '{med.name}': the {grid.channels}-channel extinction grid is read "
+                      "as the mean of its channels", vol.loc)
+            data = np.mean(data, axis=3, dtype=np.float32)
+        else:
+            data = data[..., 0]
+        med.density = data
+        res = np.array(data.shape[::-1], dtype=np.float64)  # x, y, z
+        lo, hi = np.array(grid.bbox_min, dtype=np.float64), np.array(grid.bbox_max, dtype=np.float64)
+        if v06:
+            if vol.has("min") and vol.has("max"):
+                lo, hi = np.asarray(vol.point("min"), dtype=np.float64), np.asarray(vol.point("max"), dtype=np.float64)
+            half = np.where(res > 1, (hi - lo) / np.maximum(res - 1, 1), 0.0) / 2
+            lo, hi = lo - half, hi + half
+        elif not vol.bool("use_grid_bbox", False):
+            lo, hi = np.zeros(3), np.ones(3)
+        med.p0, med.p1 = tuple(float(v) for v in lo), tuple(float(v) for v in hi)
+        if vol.string("filter_type", "trilinear") == "nearest":
+            self.warn("approximated", f"medium '{med.name}': nearest-neighbour grid lookups are read as "
+                      "trilinear", vol.props["filter_type"].loc)
+        wrap = vol.string("wrap_mode", "clamp")
+        if wrap != "clamp":
+            self.warn("approximated", f"medium '{med.name}': wrap_mode '{wrap}' is read as clamp",
+                      vol.props["wrap_mode"].loc)
 
     # ----------------------------------------------------------------- emitters
 
@@ -439,14 +506,61 @@ class _Reader(BsdfLowering):
         if t in ("sun", "sky", "sunsky"):
             return self.sky(e, m)
         if t == "projector":
-            i, s = self.emission(e, "irradiance")
-            fn = e.string("filename", "")
-            fov = e.float("fov", 45.0)
-            if e.has("fov_axis"):
-                e.get("fov_axis")
-            return L.ProjectionLight(transform=m @ MIRROR_X, intensity=i, scale=s, fov=fov,
-                                     filename=self.find(fn, e.props["filename"].loc) or fn if fn else fn)
+            return self.projector(e, m)
         return L.UnknownLight(transform=m, type=t, source_format=self.fmt, params=self.unknown(e, "emitter"))
+
+    def projector(self, e: X.Plugin, m) -> L.ProjectionLight:
+        """mitsuba3 src/emitters/projector.cpp as the model's projection light
+        (pbrt's definition): the irradiance image un-baked, flipped and over
+        cos^3 (passes/projector.py); the camera mirror in the transform."""
+        from ...passes.projector import pbrt_image
+        from ...scene.spectra import srgb_to_linear
+        pr = e.props.get("irradiance")
+        if pr is not None and pr.kind == "plugin" and pr.value.tag == "texture":
+            pr.used = True
+            bmp = pr.value
+            self.visit(bmp)
+            if bmp.type != "bitmap":
+                raise SceneError(f"projector: an irradiance texture '{bmp.type}' is not supported (bitmap only)",
+                                 bmp.loc)
+            fn = bmp.string("filename")
+            if fn is None:
+                raise SceneError("projector: the irradiance bitmap has no filename", bmp.loc)
+            full = self.resolve(fn, bmp.props["filename"].loc)
+            img = _projector_image(full, bmp.props["filename"].loc)
+            eight_bit = os.path.splitext(full)[1].lower() in EIGHT_BIT
+            if eight_bit and not bmp.bool("raw", False):
+                img = np.vectorize(srgb_to_linear)(img)  # mitsuba3 bitmap.cpp: sRGB unless raw
+            for name in ("filter_type", "wrap_mode"):
+                if bmp.has(name):
+                    self.warn("approximated", f"projector bitmap '{name}' is not kept", bmp.props[name].loc)
+                    bmp.get(name)
+            intensity, scale = 1.0, e.float("scale", 1.0)
+        elif e.has("filename"):
+            # not a Mitsuba 3 property (mitsuba3 rejects it as unreferenced); older
+            # sceneport output wrote one: read as an irradiance bitmap, and say so
+            fp = e.props["filename"]
+            self.warn("approximated", "projector 'filename' is not a Mitsuba 3 property (Mitsuba rejects it); "
+                      "read as the irradiance bitmap", fp.loc)
+            full = self.resolve(e.string("filename"), fp.loc)
+            img = _projector_image(full, fp.loc)
+            if os.path.splitext(full)[1].lower() in EIGHT_BIT:
+                img = np.vectorize(srgb_to_linear)(img)  # as a bitmap would (sRGB)
+            intensity, scale = self.emission(e, "irradiance")
+        else:
+            intensity, scale = self.emission(e, "irradiance")  # with the projector's scale
+            img = np.ones((64, 64, 3))  # a constant: Mitsuba's window is square
+        h, w = img.shape[:2]
+        # mitsuba3 sensor.h parse_fov: fov along fov_axis (default x), else a 50 mm focal length
+        if e.has("fov"):
+            fov, axis = e.float("fov", 45.0), e.string("fov_axis", "x").lower()
+        else:
+            f = e.string("focal_length", "50mm")
+            mm = float(f[:-2]) if f.endswith("mm") else float(f)
+            fov, axis = math.degrees(2 * math.atan(36.0 / (2 * mm))), "x"
+        fov = cam.convert_fov(fov, axis, "smaller", w, h)
+        return L.ProjectionLight(transform=m @ MIRROR_X, intensity=intensity, scale=scale, fov=fov,
+                                 filename="", image=pbrt_image(img, fov))
 
     def sky(self, e: X.Plugin, m):
         # Up: 0.6 sky.cpp "+Y is up" in the emitter's frame; mitsuba3 sunsky.cpp
@@ -515,6 +629,13 @@ class _Reader(BsdfLowering):
                 g.shapes.extend(self.shape(c, g))
             self.scene.groups[name] = g
             return []
+        if t == "merge":
+            # mitsuba3 src/shapes/merge.cpp: its shapes merged into one mesh
+            # per bsdf for speed; the shapes are the same
+            out = []
+            for c in s.child_plugins("shape"):
+                out.extend(self.shape(c, group))
+            return out
         if t == "instance":
             refs = s.child_plugins("shape")
             if len(refs) != 1 or refs[0].type != "shapegroup":
@@ -556,12 +677,21 @@ class _Reader(BsdfLowering):
             # from the world-space cross product, so a mirroring to_world turns it
             # over; canonical (pbrt) keeps the object-space side (shapes.py).
             # Vertex normals (transformed as normals) decide when the mesh has
-            # them: then nothing turns (measured with Mitsuba 3 renders, see
-            # tests/test_mitsuba_read.py emitting-side tests). Only a mirrored
-            # mesh is loaded here to know.
-            mesh = self.mesh(s)
+            # them, and it has them unless face_normals (given, or computed as
+            # Mitsuba computes them: _load_mesh): then nothing turns (measured
+            # with Mitsuba 3 renders, tests/test_mitsuba_read.py emitting-side
+            # tests). Only a mirrored mesh is loaded here to know. Mitsuba
+            # picks the medium by the face normal all the same (mitsuba3
+            # interaction.h target_medium uses si.n): where most triangles
+            # face away from their normals (given normals, mirrored), the
+            # media swap sides in the model.
+            mesh = self.mesh(s, m)
             if np.linalg.det(m[:3, :3]) < 0 and mesh.normals is None:
                 flip = not flip
+            if "media" in common and mesh.normals is not None:
+                from ...assets.normals import winding_disagrees
+                if 2 * int(winding_disagrees(mesh.positions, mesh.indices, mesh.normals, m).sum()) > len(mesh.indices):
+                    _swap_media(common)
             shape = S.TriangleMesh(**common, mesh=mesh, reverse_orientation=flip)
         elif t == "sphere":
             c = s.point("center", np.zeros(3))
@@ -574,10 +704,28 @@ class _Reader(BsdfLowering):
             shape = S.Disk(**common, reverse_orientation=flip)
         elif t == "rectangle":
             # The canonical rectangle's uv is Mitsuba's (scene/shapes.py). A mirrored
-            # Mitsuba rectangle keeps its emitting side but swaps interior and
-            # exterior media (measured); the model has one side: the emitting one.
+            # Mitsuba rectangle keeps its emitting side (its vertex normals are
+            # to_world applied to a Normal3f: mitsuba3 rectangle.cpp) but its
+            # winding turns, and the medium follows the winding (si.n): the
+            # media swap sides (measured: test_mitsuba_meshes.py
+            # test_media_of_a_mirrored_shape_are_read_on_mitsubas_sides). The
+            # cube (cube.cpp: a mesh with per-face normals) does the same, in
+            # 0.6 too (a TriMesh); 0.6's rectangle does not: it is analytic,
+            # its geometric normal to_world applied to a Normal (0.6
+            # src/shapes/rectangle.cpp). A mirrored rectangle is kept
+            # unmirrored in the model (mirrored in z again: the same points
+            # and uv, the other side, as 0.6 implements flipNormals), so that
+            # each rectangle has one canonical form (the writer mirrors
+            # reversed ones).
+            if np.linalg.det(m[:3, :3]) < 0:
+                if not s.v06:
+                    _swap_media(common)
+                common["transform"] = m @ np.diag([1.0, 1.0, -1.0, 1.0])
+                flip = not flip
             shape = S.Rectangle(**common, reverse_orientation=flip)
         elif t == "cube":
+            if np.linalg.det(m[:3, :3]) < 0:
+                _swap_media(common)
             shape = S.Cube(**common, reverse_orientation=flip)
         elif t == "cylinder":
             p0 = s.point("p0", np.zeros(3))
@@ -585,9 +733,56 @@ class _Reader(BsdfLowering):
             length = float(np.linalg.norm(p1 - p0))
             shape = S.Cylinder(**{**common, "transform": m @ _translate(p0) @ _frame_z(p1 - p0)},
                                radius=s.float("radius", 1.0), z_min=0.0, z_max=length, reverse_orientation=flip)
+        elif t in ("bsplinecurve", "linearcurve", "hair"):
+            shape = self.curves(s, common)
         else:
             shape = S.UnknownShape(**common, type=t, source_format=self.fmt, params=self.unknown(s, "shape"))
         return [shape]
+
+    def curves(self, s: X.Plugin, common: dict) -> S.Curves:
+        """mitsuba3 src/shapes/bsplinecurve.cpp: uniform cubic b-splines, a
+        radius per point that to_world does not scale; linearcurve.cpp: the
+        same file as polylines; mitsuba src/shapes/hair.cpp (0.6): polylines
+        with one world-space `radius` (default 0.025). All are tubes. The
+        canonical width is in object space: radius * 2 / (to_world's scale)."""
+        from ...assets import curves as curves_io
+        fn = s.string("filename")
+        if fn is None:
+            raise SceneError(f"shape '{s.type}' needs <string name=\"filename\">", s.loc)
+        floc = s.props["filename"].loc
+        full = self.resolve(fn, floc)
+        self.scene.source_files.append(full)
+        m = common["transform"]
+        scale = float(np.cbrt(abs(np.linalg.det(m[:3, :3])))) or 1.0
+        what = f"{s.type} file '{fn}'"
+        if s.type == "hair":
+            pts, offsets = curves_io.read_mitsuba_hair(full, what)
+            counts = np.diff(offsets)
+            if (counts < 2).any():
+                i = int(np.argmax(counts < 2))
+                raise SceneError(f"{what}: hair {i} has a single vertex (a segment needs two)", floc)
+            radii = np.full(len(pts), s.float("radius", 0.025))
+            if s.has("angle_threshold"):
+                s.get("angle_threshold")  # hair.cpp merges nearly straight segments: a speed-up, same hair
+            reduction = s.float("reduction", 0.0)
+            if reduction > 0:
+                self.warn("dropped", f"hair reduction {reduction}: Mitsuba culls that fraction of the hairs at "
+                          "random (and widens the rest); all hairs are kept", s.props["reduction"].loc)
+            # hair.cpp transforms the vertices by toWorld, not the radius: world units
+            return self._polyline_curves(common, pts, 2.0 * radii / scale, offsets)
+        pts, radii, offsets = curves_io.read_mitsuba_curves(full, 4 if s.type == "bsplinecurve" else 2, what)
+        widths = 2.0 * radii / scale
+        if s.type == "linearcurve":
+            return self._polyline_curves(common, pts, widths, offsets)
+        return S.Curves(**common, points=pts, basis="bspline", degree=3, curve_type="cylinder",
+                        curve_offsets=offsets, widths=widths, width0=float(widths[0]), width1=float(widths[0]))
+
+    @staticmethod
+    def _polyline_curves(common: dict, pts, widths, offsets) -> S.Curves:
+        from ...assets import curves as curves_io
+        bp, bw, boff = curves_io.polyline_to_bezier(pts, widths, offsets)
+        return S.Curves(**common, points=bp, basis="bezier", degree=3, curve_type="cylinder", curve_offsets=boff,
+                        widths=bw, width0=float(bw[0]), width1=float(bw[0]))
 
     def default_material(self, s: X.Plugin, emits: bool, transition: bool) -> str:
         """The bsdf Mitsuba gives a shape that has none. Mitsuba 3: a one-sided
@@ -607,7 +802,7 @@ class _Reader(BsdfLowering):
             self.scene.materials[name] = mat
         return name
 
-    def mesh(self, s: X.Plugin) -> S.MeshData:
+    def mesh(self, s: X.Plugin, to_world: np.ndarray) -> S.MeshData:
         fn = s.string("filename")
         if fn is None:
             raise SceneError(f"shape '{s.type}' needs <string name=\"filename\">", s.loc)
@@ -633,8 +828,8 @@ class _Reader(BsdfLowering):
         index = s.int("shape_index", 0) if s.type == "serialized" else 0
         for opt in ("max_smooth_angle",):
             if s.has(opt):
-                self.warn("dropped", f"'{opt}' (normal smoothing) is not kept; the file's normals are used",
-                          s.props[opt].loc)
+                self.warn("dropped", f"'{opt}' (normal smoothing up to a crease angle) is not kept; the "
+                          "file's normals, or smooth normals over every edge, are used", s.props[opt].loc)
                 s.get(opt)
         kind = s.type
         # The file's own uv convention, for writers that copy it: a PLY read
@@ -645,7 +840,12 @@ class _Reader(BsdfLowering):
         def report_lost(what: str) -> None:  # called when the mesh is loaded (by a writer): it is lost then
             self.warn("dropped", f"{kind} '{fn}': {what} not kept (the canonical mesh has no vertex colours)", floc)
 
-        return S.MeshData(loader=lambda: _load_mesh(kind, full, index, flip_tc, face_normals, report_lost),
+        def report_partial_normals() -> None:
+            self.warn("approximated", f"obj '{fn}': only some faces have normals (vn); Mitsuba 3 leaves the "
+                      "other vertices' normals unset (obj.cpp), here all are computed smooth", floc)
+
+        return S.MeshData(loader=lambda: _load_mesh(kind, full, index, flip_tc, face_normals, report_lost,
+                                                    to_world, report_partial_normals),
                           source_file=full, source_format=file_format)
 
     # ------------------------------------------------------------------ sensor
@@ -793,13 +993,17 @@ class _Reader(BsdfLowering):
             return
         kinds = {"path": "path", "volpath": "volpath", "volpathmis": "volpath", "direct": "direct", "bdpt": "bdpt",
                  "ptracer": "lightpath", "photonmapper": "sppm", "ppm": "sppm", "sppm": "sppm", "pssmlt": "mlt",
-                 "mlt": "mlt", "ao": "ao"}
+                 "mlt": "mlt", "ao": "ao",
+                 # the differentiable integrators render forward like these (mitsuba3 src/python/python/ad/integrators)
+                 "prb": "path", "prb_basic": "path", "prb_projective": "path", "direct_projective": "direct",
+                 "prbvolpath": "volpath"}
         if t not in kinds:
             integ.params = self.unknown(p, "integrator; rendering with volpath")
             integ.kind = "volpath"
             return
         integ.kind = kinds[t]
-        if t in ("photonmapper", "ppm", "pssmlt", "volpathmis", "ptracer"):
+        if t in ("photonmapper", "ppm", "pssmlt", "volpathmis", "ptracer", "prb", "prb_basic", "prb_projective",
+                 "direct_projective", "prbvolpath"):
             self.warn("approximated", f"integrator '{t}' read as '{kinds[t]}'", p.loc)
         # Mitsuba's max_depth counts path vertices (-1 unlimited); canonical
         # counts bounces (camera.py: Mitsuba's value minus 1).
@@ -885,10 +1089,17 @@ _PLY_COLOUR = re.compile(r"vertex\.(red|green|blue|alpha|r|g|b|a|diffuse_\w+)$")
 
 
 def _load_mesh(kind: str, path: str, index: int, flip_tc: bool, face_normals: bool | None,
-               report_lost=None) -> dict:
+               report_lost=None, to_world=None, report_partial_normals=None) -> dict:
     """Arrays in canonical form: uv (0, 0) at the bottom-left. Vertex colours
     of the file (the mesh readers name them in ``info["unused"]``) are
-    passed to `report_lost`: the canonical mesh does not hold them."""
+    passed to `report_lost`: the canonical mesh does not hold them.
+
+    Without face_normals, a mesh whose file has no normals gets the smooth
+    normals Mitsuba computes for it (ply.cpp, obj.cpp, serialized.cpp call
+    ``recompute_vertex_normals`` when ``!m_face_normals`` and the file has
+    none; 0.6 trimesh.cpp computeNormals likewise), on the world-space
+    vertices of `to_world` (assets/normals.py): in the model a mesh without
+    normals is flat, which Mitsuba would not render."""
     info: dict = {}
     if kind == "obj":
         from ...assets.obj import read_obj
@@ -922,7 +1133,19 @@ def _load_mesh(kind: str, path: str, index: int, flip_tc: bool, face_normals: bo
         arrays["uvs"] = uv
     if face_normals:
         arrays["normals"] = None  # mitsuba: face_normals drops the vertex normals
+    elif arrays.get("normals") is None and arrays.get("positions") is not None:
+        from ...assets.normals import angle_weighted_normals
+        if kind == "obj" and "normals" in info.get("dropped", []) and report_partial_normals is not None:
+            report_partial_normals()
+        arrays["normals"] = angle_weighted_normals(arrays["positions"], arrays["indices"], to_world)
     return arrays
+
+
+def _swap_media(common: dict) -> None:
+    """Exchange the inside and outside media of a shape's keyword arguments."""
+    mi = common.get("media")
+    if mi is not None:
+        common["media"] = S.MediumInterface(mi.outside, mi.inside)
 
 
 def _translate(p) -> np.ndarray:
@@ -972,3 +1195,18 @@ def read(path: str, diagnostics: Diagnostics | None = None, defines: dict[str, s
     override the file's `<default>`s, as Mitsuba's `-D name=value`."""
     diags = diagnostics if diagnostics is not None else Diagnostics()
     return _Reader(os.fspath(path), diags, defines).run()
+
+
+def _projector_image(path: str, loc: SourceLoc) -> np.ndarray:
+    """A projector's image as float (h, w, 3), values as stored (8-bit / 255);
+    PIL for the 8-bit formats Mitsuba reads that assets/images does not (.ppm)."""
+    from ...assets.images import read_image
+    try:
+        return read_image(path).astype(np.float64)
+    except SceneError:
+        try:
+            from PIL import Image
+            with Image.open(path) as im:
+                return np.asarray(im.convert("RGB"), dtype=np.float64) / 255.0
+        except OSError as err:
+            raise SceneError(f"projector image '{path}' cannot be read: {err}", loc) from None

@@ -1,23 +1,33 @@
-"""Mitsuba 0.6's sun and sky against the canonical units (Mitsuba 3's
-``sunsky``, assets/sky.py), as far as the sources tell: Mitsuba 0.6 is not
-installed here, so these ratios are derived from its code, not measured.
+"""Mitsuba 0.6's sun and sky against the canonical units (assets/sky.py,
+Units: Mitsuba 3's ``sunsky`` for Hosek-Wilkie, the y-bar weighted mean
+spectral radiance for the Preetham sun), from 0.6's sources (mitsuba-
+renderer/mitsuba; Mitsuba 0.6 is not installed here, so these are derived,
+and tests/test_mitsuba_sky.py recomputes them from 0.6's formulas):
 
-- 0.6 ``sky`` is Hosek-Wilkie on the same RGB data set (mitsuba src/emitters/
-  sky.cpp, RGB build: ``arhosek_tristim_skymodel_radiance(...) / 106.856980``);
-  Mitsuba 3 divides the same radiance by 106.75026 (sunsky.h,
-  ``MI_CIE_Y_NORMALIZATION``). So a 0.6 sky of scale 1 is the canonical sky
-  times 106.75026 / 106.856980.
-- 0.6 ``sun`` is Preetham's (src/emitters/sunsky/sunmodel.h
-  ``computeSunRadiance``: the same solar table and transmittances as
-  LuxRender v1's sun, whose units are canonical for Preetham suns; its
-  y-bar weighted mean is what ``fromContinuousSpectrum`` gives an RGB
-  build), over a disk of half angle 0.5358/2 degrees (sun.cpp
-  ``SUN_APP_RADIUS``, solid angle 2 pi (1 - cos)); LuxRender's disk has
-  sin(half angle) = 695500/149600000 (pi sin^2). The irradiance, which is
-  what the canonical sun is, differs by the ratio of the two solid angles.
-  Kasten's optical mass is written in degrees in 0.6 and in radians in
-  LuxRender (the same formula up to rounding of its constant): not folded.
-- Not measured: the spectral builds of 0.6 (SPECTRUM_SAMPLES != 3).
+- 0.6 ``sky`` (src/emitters/sky.cpp, RGB build) is Hosek-Wilkie on the
+  published RGB data set: ``arhosek_tristim_skymodel_radiance(...) /
+  106.856980 * scale``. Mitsuba 3 (include/mitsuba/render/sunsky.h) gives
+  the same data ``* sky_scale * MI_CIE_Y_NORMALIZATION`` (1/106.75026). So
+  a 0.6 sky of ``scale`` s is the canonical sky of scale
+  ``s * 106.75026 / 106.856980``. Defaults: turbidity 3, albedo 0.2
+  (sky.cpp; its doc says 0.15), black below the horizon unless ``extend``.
+- 0.6 ``sun`` (src/emitters/sun.cpp, sunsky/sunmodel.h
+  ``computeSunRadiance``) is Preetham's: the solar table in W m^-2 sr^-1
+  nm^-1 through the same transmittances as LuxRender v1's sun (Kasten's
+  optical mass written in degrees, 0.15 (93.885 - theta)^-1.253, which is
+  LuxRender's 0.00094 (1.6386 - theta)^-1.253 in radians),
+  ``fromContinuousSpectrum``: the y-bar weighted mean (RGB build), times
+  ``scale``, over a disk of half angle 0.5358/2 degrees (``SUN_APP_RADIUS``,
+  solid angle 2 pi (1 - cos)), whose irradiance is radiance x solid angle
+  (sun.cpp ``getElement``: directional ``irradiance = m_radiance *
+  m_solidAngle``). The canonical Preetham sun is LuxRender's disk
+  (sin(half angle) = 695500/149600000, `preetham_sun_irradiance`), so a 0.6
+  sun of ``scale`` s is the canonical sun of scale
+  ``s * solid_angle_06 / solid_angle_luxrender`` (1.0116).
+- 0.6 ``sunsky`` (src/emitters/sunsky.cpp): ``sunScale`` and ``skyScale``
+  default to ``scale`` and replace it.
+- Not derived: the spectral builds of 0.6 (SPECTRUM_SAMPLES != 3), which
+  bin the spectrum instead of projecting it to RGB.
 """
 
 from __future__ import annotations
@@ -26,8 +36,8 @@ import math
 
 from ...assets.sky import LUXRENDER_SUN_SIN_HALF_ANGLE
 
-# canonical radiance = 0.6 sky radiance x this (scale 1)
-SKY06_TO_CANONICAL = 106.856980 / 106.75026
-# canonical irradiance = 0.6 sun irradiance x this (scale 1)
-_SUN06_SOLID_ANGLE = 2 * math.pi * (1 - math.cos(math.radians(0.5358 * 0.5)))
-SUN06_TO_CANONICAL = math.pi * LUXRENDER_SUN_SIN_HALF_ANGLE ** 2 / _SUN06_SOLID_ANGLE
+# canonical sky scale = 0.6 sky scale x this
+SKY06_TO_CANONICAL = 106.7502593994140625 / 106.856980
+# canonical sun scale = 0.6 sun scale x this: the same radiance over 0.6's disk
+SUN06_SOLID_ANGLE = 2 * math.pi * (1 - math.cos(math.radians(0.5358 * 0.5)))
+SUN06_TO_CANONICAL = SUN06_SOLID_ANGLE / (math.pi * LUXRENDER_SUN_SIN_HALF_ANGLE ** 2)

@@ -22,9 +22,9 @@ Conventions applied here (see FORMAT-FACTS.md):
 from __future__ import annotations
 
 import copy
+import dataclasses
 import math
 import os
-from xml.sax.saxutils import escape, quoteattr
 
 import numpy as np
 
@@ -55,6 +55,16 @@ GLASS_PRESETS = {"glass-BK7": "bk7"}
 
 # snake_case -> camelCase names that the generic rule gets wrong for 0.6.
 _CAMEL_EXCEPTIONS = {"int_ior": "intIOR", "ext_ior": "extIOR", "to_world": "toWorld"}
+
+
+# xml.sax.saxutils would do, but it imports urllib and http (20 ms of start-up)
+def escape(text: str) -> str:
+    return text.replace("&", "&amp;").replace("<", "&lt;").replace(">", "&gt;")
+
+
+def quoteattr(text: str) -> str:
+    text = escape(text).replace("\n", "&#10;").replace("\r", "&#13;").replace("\t", "&#9;")
+    return '"' + text.replace('"', "&quot;") + '"'
 
 
 def fmt(x: float) -> str:
@@ -122,7 +132,7 @@ class _Writer:
         self.diags = diags
         self.main_name = main_name
         self.asset_files: dict[str, str] = {}
-        self.mesh_files: dict[int, str] = {}
+        self.mesh_files: dict[tuple, str] = {}
         self.meshes_seen: dict[int, object] = {}
         self.mesh_count = 0
         self.from_mitsuba = scene.source_format in ("mitsuba-0.6", "mitsuba-3")
@@ -209,6 +219,17 @@ class _Writer:
                 a = t.amount if isinstance(t.amount, (int, float)) else 0.5
                 value = t.tex2 if a >= 0.5 else t.tex1
             elif isinstance(t, T.ProceduralTexture):
+                from ...passes.procedural import bake_planar, fallback
+                if bake_planar(t, 2) is not None:
+                    return value  # a uv-mapped procedural: baked into a bitmap of its own (texture())
+                fb = fallback(t, "mitsuba-3" if self.v3 else "mitsuba-0.6")
+                if fb is not None and isinstance(fb[0], (T.ConstantTexture, T.MixTexture)):
+                    self.note(fb[1], f"texture '{t.name}': {fb[2]}")
+                    if isinstance(fb[0], T.ConstantTexture):
+                        return fb[0].value  # a solid noise's mean
+                    value = fb[0].tex2  # directionmix: an even mix, written as its second texture below
+                    self.note("approximated", f"texture '{t.name}': Mitsuba has no mix texture; one side written")
+                    continue
                 self.note("approximated", f"texture '{t.name}': procedural '{t.type}' of {t.source_format} "
                           "has no Mitsuba equivalent; written as 0.5")
                 return 0.5
@@ -472,6 +493,8 @@ class _Writer:
             alpha = float(m.roughness) ** 2 if isinstance(m.roughness, (int, float)) else 0.25
             return self.bsdf_core(M.CoatedDiffuse(name=m.name, diffuse=m.base_color,
                                                   roughness=M.Roughness(alpha, alpha), model="mitsuba-plastic"))
+        if isinstance(m, M.Hair):
+            return self.hair(m)
         if isinstance(m, M.Measured) and self.v3:
             return self.plugin("bsdf", "measured").add(self.prop("string", "filename", self.asset(m.filename))), False
         if isinstance(m, M.Subsurface):
@@ -482,6 +505,52 @@ class _Writer:
         src = m.source_format if isinstance(m, M.Unknown) else ""
         self.note("approximated", f"{what} ({src} '{kind}') has no {self.version} equivalent; written as diffuse")
         return self.plugin("bsdf", "diffuse").add(self.prop("float", "reflectance", 0.5)), False
+
+    def hair(self, m: M.Hair) -> tuple[El, bool]:
+        """Mitsuba 3 hair (src/bsdfs/hair.cpp, pbrt's model; names in
+        formats/mitsuba/bsdfs.py `hair`); it transmits (TT lobe), so it is
+        never wrapped in twosided. Mitsuba 0.6 has no hair bsdf (its `hair`
+        is a shape): a diffuse of the fibre's colour."""
+        from ..hair import as_diffuse, constant_sigma_a
+        what = f"material '{m.name}'"
+        if not self.v3:
+            d = as_diffuse(m)
+            self.note("approximated", f"{what}: Mitsuba 0.6 has no hair bsdf; written as a diffuse of the "
+                      f"fibre's colour {d.reflectance.as_tuple()}")
+            return self.bsdf_core(d)
+        el = self.plugin("bsdf", "hair")
+        melanin = [self.resolve(x) for x in (m.eumelanin, m.pheomelanin)]
+        if m.sigma_a is None and m.reflectance is None and all(isinstance(x, (int, float)) for x in melanin):
+            el.add(self.prop("float", "eumelanin", melanin[0]), self.prop("float", "pheomelanin", melanin[1]))
+        elif m.sigma_a is not None:  # a colour, spectrum or texture, per unit radius as pbrt's
+            el.add(self.value("sigma_a", m.sigma_a))
+        else:
+            # pbrt turns a colour into sigma_a with the same fit (hair.cpp SigmaAFromReflectance)
+            sa = constant_sigma_a(m)
+            if sa is None:
+                self.note("approximated", f"{what}: a textured hair colour or melanin is written as pbrt's "
+                          "default absorption (eumelanin 1.3)")
+                el.add(self.prop("float", "eumelanin", 1.3), self.prop("float", "pheomelanin", 0.0))
+            else:
+                el.add(self.value("sigma_a", sa))
+        # hair.cpp: eta = int_ior / ext_ior; ext_ior defaults to air (1.000277)
+        eta = self.resolve(m.eta)
+        if not isinstance(eta, (int, float)):
+            self.note("approximated", f"{what}: a textured hair eta is written as 1.55")
+            eta = 1.55
+        el.add(self.prop("float", "int_ior", eta), self.prop("float", "ext_ior", 1.0))
+        for key, mi_name, default in (("beta_m", "longitudinal_roughness", 0.3),
+                                      ("beta_n", "azimuthal_roughness", 0.3), ("alpha", "scale_tilt", 2.0)):
+            x = self.resolve(getattr(m, key))
+            if not isinstance(x, (int, float)):
+                self.note("approximated", f"{what}: Mitsuba 3 takes a float {mi_name}; textured {key} written "
+                          f"as {default}")
+                x = default
+            if key != "alpha" and not 0.0 <= x <= 1.0:
+                self.note("approximated", f"{what}: {key} {x} clamped to [0, 1] (Mitsuba 3 rejects it)")
+                x = min(max(x, 0.0), 1.0)
+            el.add(self.prop("float", mi_name, x))
+        return el, True
 
     def pbrt_v3_plastic(self, m: M.CoatedDiffuse) -> El | None:
         """pbrt-v3 plastic is Kd Lambert + Ks Fresnel-weighted microfacet,
@@ -632,6 +701,8 @@ class _Writer:
             return el
         if isinstance(t, T.ScaleTexture) and self.v3 and self._bakeable(t):
             return self.baked_scale(t)
+        if isinstance(t, T.ProceduralTexture):
+            return self.baked_procedural(t)
         if isinstance(t, T.ScaleTexture) and not self.v3:
             # mitsuba 0.6 src/textures/scale.cpp: a nested texture and a float `scale`.
             inner = self.resolve(t.tex)
@@ -646,6 +717,22 @@ class _Writer:
                 el.add(self.value("value", inner))
             return el
         return None  # constants, mixes, procedurals: resolved at the place of use
+
+    def baked_procedural(self, t: T.ProceduralTexture) -> El | None:
+        """dots, bilerp, uv with constant parameters baked into an EXR over the
+        uv square (passes/procedural.py); exact up to the bake's resolution."""
+        from ...assets.images import write_image
+        from ...passes.procedural import bake_planar
+        img = bake_planar(t, 256)
+        if img is None:
+            return None  # resolved at the place of use (resolve())
+        rel = self.out.unique(f"textures/{t.name}-baked.exr")
+        write_image(self.out.path(rel), img)
+        self.note("approximated", f"texture '{t.name}': {t.source_format} procedural '{t.type}' baked into {rel} "
+                  "(256x256 over the uv square)", "note")
+        self.asset_files[rel] = rel  # written inside the output folder already (as baked_scale)
+        self.asset_files[("image-texture", rel, "linear")] = (rel, "linear")
+        return self.texture(T.ImageTexture(t.name, t.kind, filename=rel, encoding="linear", filter="bilinear"))
 
     def _bakeable(self, t: T.ScaleTexture) -> bool:
         """A constant times an image: Mitsuba 3 has no scale texture, but the
@@ -714,24 +801,31 @@ class _Writer:
     def asset(self, filename: str) -> str:
         return copy_asset(self.out, self.scene.base_dir, filename, self.asset_files, self.note)
 
-    def mesh_file(self, mesh: S.MeshData) -> str:
-        key = id(mesh)
+    def mesh_file(self, mesh: S.MeshData, turned=None, negate_normals: bool = False) -> str:
+        """The PLY of `mesh` in the output (written once per variant), with the
+        winding of the `turned` triangles (a bool per triangle, or None)
+        turned and its normals negated when asked."""
+        import hashlib
+        key = (id(mesh), negate_normals, None if turned is None else hashlib.sha1(turned.tobytes()).hexdigest())
         self.meshes_seen.setdefault(id(mesh), mesh)  # alive while keyed by id: ids are reused
         if key in self.mesh_files:
             return self.mesh_files[key]
         if mesh.source_file and mesh.source_format in ("ply", "mitsuba-ply") and not mesh.loaded \
-                and self._ply_copy_ok(mesh):
+                and turned is None and not negate_normals and self._ply_copy_ok(mesh):
             rel = self.asset(mesh.source_file)
         else:
             from ...assets.ply import write_ply
             mesh.load()
-            uvs = mesh.uvs
-            if uvs is not None:
-                uvs = np.column_stack([uvs[:, 0], 1.0 - uvs[:, 1]])  # Mitsuba PLY: v = 0 is the top row
+            indices = mesh.indices
+            if turned is not None:
+                indices = np.where(turned[:, None], indices[:, ::-1], indices)
+            normals = -mesh.normals if negate_normals and mesh.normals is not None else mesh.normals
             stem = os.path.splitext(os.path.basename(mesh.source_file))[0] if mesh.source_file else None
             self.mesh_count += 1
             rel = self.out.unique(f"meshes/{stem}.ply" if stem else f"meshes/mesh-{self.mesh_count:04d}.ply")
-            write_ply(self.out.path(rel), mesh.positions, mesh.indices, normals=mesh.normals, uvs=uvs)
+            # Mitsuba PLY: v = 0 is the top row (flipped block by block, no copy)
+            write_ply(self.out.path(rel), mesh.positions, indices, normals=normals, uvs=mesh.uvs,
+                      flip_v=mesh.uvs is not None)
             if mesh.tangents is not None:
                 self.note("dropped", "mesh tangents are not written (Mitsuba computes its own)", "note")
         self.mesh_files[key] = rel
@@ -755,27 +849,104 @@ class _Writer:
 
     # -------------------------------------------------------------- shapes
 
+    def exact_primitive(self, s: S.TriangleMesh) -> S.Shape:
+        """A mesh that is exactly a quad or a box as Mitsuba's rectangle or
+        cube (what pbrt files hold for them, and what the pbrt writers make
+        of Mitsuba's), else the mesh. Its uvs must be the primitive's only
+        when something reads them."""
+        mesh = s.mesh
+        if self.from_mitsuba and mesh.source_file:
+            return s  # a Mitsuba mesh file stays one: its author chose it over a primitive
+        found, kind = None, None
+        if mesh.indices is not None and len(mesh.indices) == 2:
+            found, kind = exact_rectangle(mesh, ignore_uvs=not self.reads_uv(s)), S.Rectangle
+        elif mesh.indices is not None and len(mesh.indices) == 12:
+            found, kind = exact_box(mesh, ignore_uvs=not self.reads_uv(s)), S.Cube
+        if found is None:
+            return s
+        what = f"shape '{s.name}'" if s.name else "a mesh"
+        self.note("approximated", f"{what}: an exact {'quad' if kind is S.Rectangle else 'box'} is written as "
+                  f"Mitsuba's {kind.__name__.lower()} (the same surface, its corners folded into to_world)", "note")
+        return _as_primitive(s, kind, *found)
+
+    def turned_triangles(self, s: S.Shape, m: np.ndarray):
+        """The triangles whose winding must turn in the file so that Mitsuba's
+        face normal (the world-space cross product, mesh.cpp, which also picks
+        the medium: interaction.h target_medium) is the canonical one: for a
+        mesh without normals, pbrt's, turned by a handedness-swapping
+        transform and by reverse_orientation (pbrt-v4 shapes.h Triangle);
+        with normals, the side they face (pbrt turns the face normal toward
+        them), which matters to Mitsuba only for media: all triangles turn
+        when most face away from their normals, as the reader decides (a
+        mesh read from Mitsuba is written back as it was). None: none turn."""
+        mesh = s.mesh
+        if mesh.normals is None:
+            return np.ones(len(mesh.indices), bool) if s.reverse_orientation ^ (_det3(m) < 0) else None
+        if s.media is None:
+            return None
+        from ...assets.normals import winding_disagrees
+        normals = -mesh.normals if s.reverse_orientation else mesh.normals
+        away = int(winding_disagrees(mesh.positions, mesh.indices, normals, m).sum())
+        return np.ones(len(mesh.indices), bool) if 2 * away > len(mesh.indices) else None
+
+    def reads_uv(self, s: S.Shape) -> bool:
+        """Whether the shape's look depends on its uvs: a texture in its
+        material (through mixes and wrappers), its alpha or its emission."""
+        if isinstance(s.alpha, T.TextureRef) or (s.emission is not None and s.emission.filename):
+            return True
+        todo, seen = [s.material], set()
+        while todo:
+            name = todo.pop()
+            m = self.scene.materials.get(name) if name is not None else None
+            if m is None or name in seen:
+                continue
+            seen.add(name)
+            if isinstance(m, M.Unknown) or m.normal_map or _holds_texture(m):
+                return True
+            if isinstance(m, M.Mix):
+                todo.extend(m.materials)
+            elif isinstance(m, M.TwoSided):
+                todo.extend([m.front, m.back])
+        return False
+
     def shape(self, s: S.Shape, in_group: bool) -> El | None:
         what = f"shape '{s.name}'" if s.name else f"a {type(s).__name__}"
+        if isinstance(s, S.TriangleMesh):
+            s = self.exact_primitive(s)
+        if isinstance(s, S.Cube) and s.reverse_orientation:
+            # An inside-out cube needs flip_normals, which Mitsuba 3.9 cannot
+            # merge with an unflipped mesh of the same bsdf (mesh.cpp
+            # Mesh::merge checks has_flipped_normals, merge.cpp's key does
+            # not): it is written as a mesh, its winding turned in the file.
+            from ..pbrt.write import primitive_mesh
+            s = dataclasses.replace(S.TriangleMesh(mesh=primitive_mesh(s)), **{
+                f.name: getattr(s, f.name) for f in dataclasses.fields(S.Shape)})
+            self.note("approximated", f"{what}: an inside-out cube is written as a mesh (its uv layout is "
+                      "not Mitsuba's cube's)", "note")
         m = np.asarray(s.transform, dtype=np.float64)
         flip = s.reverse_orientation
+        swap_media = False
         if isinstance(s, S.SubdivisionSurface):
             # Mitsuba has no subdivision surfaces; the writer does not subdivide yet.
             self.note("approximated", f"{what}: a Loop subdivision surface ({s.levels} levels) is written as its "
-                      "control mesh, not subdivided")
-        # Exact quads and boxes are NOT written as <rectangle>/<cube> yet, though
-        # exact_rectangle/exact_box find them (tested): Mitsuba 3.9 merges the
-        # shapes of equal bsdfs into one mesh and fails when a rectangle (or
-        # cube) meets a PLY mesh with other vertex attributes ("Mesh::merge():
-        # the two meshes are incompatible", measured on bitterli/cornell-box).
-        # Mirrored rectangles also swap their media sides (measured).
+                      "control mesh, not subdivided (smooth-shaded: Mitsuba's own vertex normals)")
         if isinstance(s, (S.TriangleMesh, S.SubdivisionSurface)):
-            el = self.plugin("shape", "ply").add(self.prop("string", "filename", self.mesh_file(s.mesh)))
-            # pbrt flips a triangle's geometric normal under a handedness-swapping
-            # transform (pbrt-v4 shapes.h Triangle); Mitsuba takes the normal of
-            # the transformed positions. Given vertex normals decide in both.
-            if s.mesh.normals is None and _det3(m) < 0:
-                flip = not flip
+            # No flip_normals on a mesh: Mitsuba 3.9 merges the meshes of one
+            # bsdf (parser.cpp transform_merge_meshes, on by default) and
+            # Mesh::merge() fails when their flip_normals differ ("the two
+            # meshes are incompatible", measured on bitterli/cornell-box).
+            # The file's winding and normals are turned instead
+            # (turned_triangles), and reverse_orientation negates given vertex
+            # normals, as pbrt-v4 does (mesh.cpp) and flip_normals does.
+            turned = self.turned_triangles(s, m)
+            negate = flip and s.mesh.normals is not None
+            el = self.plugin("shape", "ply").add(
+                self.prop("string", "filename", self.mesh_file(s.mesh, turned=turned, negate_normals=negate)))
+            flip = False
+            if isinstance(s, S.TriangleMesh) and s.mesh.normals is None:
+                # A mesh without normals is flat (canonical, pbrt); Mitsuba
+                # would compute smooth ones (mesh.cpp recompute_vertex_normals).
+                el.add(self.prop("boolean", "face_normals", True))
             el.add(self.transform("to_world", m))
         elif isinstance(s, S.Sphere):
             el = self.plugin("shape", "sphere").add(self.prop("float", "radius", s.radius))
@@ -800,10 +971,26 @@ class _Writer:
                 El("point", {"name": "p1", "x": "0", "y": "0", "z": fmt(s.z_max)}),
                 self.prop("float", "radius", s.radius), self.transform("to_world", m))
         elif isinstance(s, S.Rectangle):
-            # The canonical rectangle's uv is Mitsuba's (scene/shapes.py).
+            # The canonical rectangle's uv is Mitsuba's (scene/shapes.py). A
+            # reversed one is mirrored in z instead of flip_normals (see the
+            # mesh case): same points and uv, vertex normals -z.
+            if flip:
+                m = m @ np.diag([1.0, 1.0, -1.0, 1.0])
+                flip = False
+            # Mitsuba 3's rectangle and cube are meshes whose vertex normals
+            # are to_world applied to a Normal3f (rectangle.cpp, cube.cpp):
+            # they emit on the canonical side, but under a mirroring to_world
+            # their winding, which picks the medium (si.n), faces the other
+            # way. Mitsuba 0.6's rectangle is analytic, its geometric normal
+            # to_world applied to a Normal (0.6 src/shapes/rectangle.cpp): no
+            # swap; its cube is a TriMesh, like Mitsuba 3's.
+            swap_media = self.v3 and _det3(m) < 0
             el = self.plugin("shape", "rectangle").add(self.transform("to_world", m))
         elif isinstance(s, S.Cube):
+            swap_media = _det3(m) < 0
             el = self.plugin("shape", "cube").add(self.transform("to_world", m))
+        elif isinstance(s, S.Curves):
+            el = self.curves(s, m, what)
         else:
             kind = s.type if isinstance(s, S.UnknownShape) else type(s).__name__
             self.note("dropped", f"{what}: '{kind}' has no {self.version} shape; not written")
@@ -838,11 +1025,58 @@ class _Writer:
             else:
                 el.add(self.area_emitter(s))
         if s.media is not None:
-            if s.media.inside:
-                el.add(El("ref", {"name": "interior", "id": self.uid("medium", s.media.inside)}))
-            if s.media.outside:
-                el.add(El("ref", {"name": "exterior", "id": self.uid("medium", s.media.outside)}))
+            inside, outside = (s.media.outside, s.media.inside) if swap_media else (s.media.inside, s.media.outside)
+            if inside:
+                el.add(El("ref", {"name": "interior", "id": self.uid("medium", inside)}))
+            if outside:
+                el.add(El("ref", {"name": "exterior", "id": self.uid("medium", outside)}))
         return el
+
+    def curves(self, s: S.Curves, m: np.ndarray, what: str) -> El:
+        """Mitsuba 3: `bsplinecurve`, uniform cubic b-splines with a radius per
+        control point, and radii that to_world does not scale (mitsuba3
+        src/shapes/bsplinecurve.cpp). Mitsuba 0.6: `hair`, straight segments
+        with one world-space radius (mitsuba src/shapes/hair.cpp). Both are
+        tubes: pbrt's flat and ribbon curves become cylinders."""
+        from ...assets import curves as curves_io
+        offsets = curves_io.offsets_of(s.points, s.curve_offsets)
+        widths = curves_io.point_widths(s)
+        scales = np.linalg.svd(np.asarray(m, np.float64)[:3, :3], compute_uv=False)
+        scale = float(np.cbrt(np.prod(scales)))  # the radius of a unit tube after to_world, for a uniform scale
+        if not np.allclose(scales, scales[0], rtol=1e-6):
+            self.note("approximated", f"{what}: a non-uniform scale of curves; radii scaled by its mean {scale:.4g}")
+        if s.curve_type != "cylinder":
+            self.note("approximated", f"{what}: pbrt {s.curve_type} curves written as Mitsuba's tubes (same "
+                      "silhouette, tube shading)")
+        if s.normals is not None:
+            self.note("dropped", f"{what}: ribbon normals are not written (Mitsuba curves are tubes)", "note")
+        stem = (os.path.splitext(os.path.basename(s.name))[0] if s.name else "") or "curves"
+        straight = curves_io.as_polylines(s.points, widths, offsets, s.basis, s.degree)
+        if self.v3:
+            if straight is not None:  # polylines (linearcurve or 0.6 hair read back): linearcurve.cpp
+                kind, (pts, w, off) = "linearcurve", straight
+            else:  # exact; one b-spline per segment unless the curves are cubic b-splines
+                kind, (pts, w, off) = "bsplinecurve", curves_io.to_cubic_bspline(s.points, widths, offsets,
+                                                                                 s.basis, s.degree)
+            rel = self.out.unique(f"curves/{stem}.txt")
+            curves_io.write_mitsuba_curves(self.out.path(rel), pts, 0.5 * w * scale, off)
+            return self.plugin("shape", kind).add(self.prop("string", "filename", rel),
+                                                  self.transform("to_world", m))
+        if straight is not None:
+            pts, w, off = straight
+        else:
+            pts, w, off = curves_io.to_polylines(s.points, widths, offsets, s.basis, s.degree)
+            self.note("approximated", f"{what}: curves written as Mitsuba 0.6 hair: 8 straight segments per curve "
+                      "segment")
+        if np.ptp(w) > 1e-6 * max(float(np.max(np.abs(w))), 1e-12):
+            self.note("approximated", f"{what}: Mitsuba 0.6 hair has one radius; the mean width "
+                      f"{float(np.mean(w)):.4g} is used for widths from {float(np.min(w)):.4g} to "
+                      f"{float(np.max(w)):.4g}")
+        rel = self.out.unique(f"curves/{stem}.hair.txt")
+        curves_io.write_mitsuba_hair(self.out.path(rel), pts, off)
+        return self.plugin("shape", "hair").add(self.prop("string", "filename", rel),
+                                                self.prop("float", "radius", 0.5 * float(np.mean(w)) * scale),
+                                                self.transform("to_world", m))
 
     def area_emitter(self, s: S.Shape) -> El:
         e = s.emission
@@ -932,9 +1166,54 @@ class _Writer:
             if isinstance(light, L.SunLight):
                 return self.sunsky(light, None)
             return self.sunsky(None, light)
+        if isinstance(light, L.ProjectionLight) and self.v3:
+            return self.projector(light, scale)
         kind = light.type if isinstance(light, L.UnknownLight) else type(light).__name__
         self.note("dropped", f"light '{kind}' has no {self.version} emitter; not written")
         return None
+
+    def projector(self, light: L.ProjectionLight, scale: float) -> El | None:
+        """A pbrt projection light as Mitsuba 3's projector, exactly: the
+        image (times an RGB intensity) baked with pbrt's orientation and
+        cos^3 falloff, and scale / pi (passes/projector.py)."""
+        from ...assets.images import read_image, write_image
+        from ...passes.projector import mitsuba_irradiance
+        from ...scene.spectra import srgb_to_linear
+        if light.power is not None:
+            self.note("approximated", "projection light power is not resolved; its scale is written")
+        intensity = self.resolve(light.intensity)
+        if isinstance(intensity, (int, float)):
+            scale, tint = scale * intensity, np.ones(3)
+        elif isinstance(intensity, RGB):
+            tint = np.asarray(intensity.as_tuple(), dtype=np.float64)
+        else:
+            self.note("approximated", "a spectral projection intensity is written as 1")
+            tint = np.ones(3)
+        if light.image is not None:  # converted by a reader (Mitsuba's own projector, read.py)
+            img = np.asarray(light.image, dtype=np.float64)
+            stem = light.name or "projection"
+        elif light.filename:
+            src = light.filename if os.path.isabs(light.filename) else os.path.join(self.scene.base_dir,
+                                                                                    light.filename)
+            if not os.path.exists(src):
+                self.note("missing-file", f"projection image '{light.filename}' does not exist; not written")
+                return None
+            img = read_image(src).astype(np.float64)
+            if os.path.splitext(src)[1].lower() in (".png", ".jpg", ".jpeg", ".tga", ".bmp"):
+                img = np.vectorize(srgb_to_linear)(img)  # pbrt-v3 ReadImage decodes 8-bit sRGB
+            stem = os.path.splitext(os.path.basename(src))[0]
+        else:
+            img = np.ones((64, 64, 3))  # pbrt without an image: 1 over the square window
+            stem = light.name or "projection"
+        rel = self.out.unique(f"textures/{stem}-projector.exr")
+        write_image(self.out.path(rel), mitsuba_irradiance(img * tint, light.fov))
+        self.note("asset", f"projection light baked into {rel} (pbrt's orientation and cos^3 falloff)", "note")
+        bitmap = self.plugin("texture", "bitmap").add(self.prop("string", "filename", rel))
+        bitmap.attrs["name"] = "irradiance"
+        return self.plugin("emitter", "projector").add(
+            bitmap, self.prop("float", "scale", scale / math.pi), self.prop("float", "fov", light.fov),
+            self.prop("string", "fov_axis", "smaller"),
+            self.transform("to_world", np.asarray(light.transform, dtype=np.float64) @ CAMERA_MIRROR))
 
     def sunsky(self, sun: L.SunLight | None, sky: L.SkyLight | None) -> El:
         """One Mitsuba 3 ``sunsky`` for a Hosek-Wilkie sun and/or sky (the
@@ -1071,14 +1350,16 @@ class _Writer:
 
     def medium(self, name: str, m: MD.Medium) -> El:
         what = f"medium '{name}'"
-        if isinstance(m, MD.GridMedium):
-            self.note("approximated", f"{what}: grid media are written as homogeneous with the mean density")
-            dens = float(np.mean(m.density)) if m.density is not None else 1.0
+        from ...assets.volgrid import medium_density
+        grid = m if isinstance(m, MD.GridMedium) and medium_density(m, self.scene.base_dir)[0] is not None else None
+        if isinstance(m, MD.GridMedium) and grid is None:
+            self.note("dropped", f"{what}: its grid ('{m.filename}') cannot be read; written as homogeneous "
+                      "with density 1")
         elif isinstance(m, MD.UnknownMedium):
-            self.note("approximated", f"{what}: '{m.type}' written as homogeneous")
-            dens = 1.0
-        else:
-            dens = 1.0
+            kind = "a VDB grid medium" if m.type == "nanovdb" else f"'{m.type}'"
+            self.note("approximated", f"{what}: {kind} written as homogeneous (its density is lost)")
+        if grid is not None:
+            return self.grid_medium(name, grid)
         if m.preset:
             self.note("approximated", f"{what}: the measured preset '{m.preset}' is not written; its coefficients are")
         if not _is_zero(m.emission):
@@ -1094,7 +1375,7 @@ class _Writer:
             # mitsuba3 src/media/homogeneous.cpp: sigma_t and albedo.
             st = RGB(sa.r + ss.r, sa.g + ss.g, sa.b + ss.b)
             alb = RGB(*(s / t if t > 0 else 0.0 for s, t in zip(ss.as_tuple(), st.as_tuple())))
-            scale = m.scale * dens
+            scale = m.scale
             # An <rgb> is read as a bounded reflectance (values in [0, 1]) by
             # Mitsuba 3's homogeneous medium; a <float> is not. A grey sigma_t
             # is written as a float, a coloured one above 1 as rgb / max with
@@ -1112,14 +1393,121 @@ class _Writer:
         else:
             # mitsuba 0.6 src/medium/homogeneous.cpp: sigmaA and sigmaS.
             el.add(self.value("sigma_a", sa), self.value("sigma_s", ss))
-            scale = m.scale * dens
+            scale = m.scale
         if scale != 1.0:
             el.add(self.prop("float", "scale", scale))
+        self.phase(el, m)
+        return el
+
+    def phase(self, el: El, m: MD.Medium) -> None:
         if m.g:
             el.add(self.plugin("phase", "hg").add(self.prop("float", "g", m.g)))
         else:
             el.add(self.plugin("phase", "isotropic"))
+
+    def grid_medium(self, name: str, m: MD.GridMedium) -> El:
+        """A grid medium as `heterogeneous` with a `gridvolume` .vol file.
+
+        Mitsuba 3 (src/media/heterogeneous.cpp): sigma_s = scale sigma_t albedo,
+        sigma_t a volume; src/volumes/grid.cpp: the grid spans the unit cube
+        of `to_world` (no use_grid_bbox), cell-centred like pbrt's grid.
+        Mitsuba 0.6 (src/medium/heterogeneous.cpp): a scalar `density` volume
+        (spectrally uniform extinction), an `albedo` volume, `scale`;
+        src/volume/gridvolume.cpp reports a maximum of 1 to Woodcock tracking,
+        so the density is written divided by its peak (the peak goes into
+        `scale`), and its samples sit on the corners of the box min-max."""
+        what = f"medium '{name}'"
+        if m.preset:
+            self.note("approximated", f"{what}: the measured preset '{m.preset}' is not written; its coefficients are")
+        if not _is_zero(m.emission):
+            self.note("dropped", f"{what}: emissive media are not written")
+        if getattr(m, "single_scattering", False):
+            self.note("approximated", f"{what}: single scattering written as Mitsuba's multiple scattering")
+        sa, ss = _rgb_of(self.resolve(m.sigma_a)), _rgb_of(self.resolve(m.sigma_s))
+        if sa is None or ss is None:
+            self.note("approximated", f"{what}: spectral coefficients written as 1")
+            sa, ss = sa or RGB(1, 1, 1), ss or RGB(1, 1, 1)
+        st = RGB(sa.r + ss.r, sa.g + ss.g, sa.b + ss.b)
+        alb = RGB(*(s / t if t > 0 else 0.0 for s, t in zip(ss.as_tuple(), st.as_tuple())))
+        from ...assets.volgrid import writable_density
+        density = np.asarray(writable_density(m, self.scene, what, self.note, to_pbrt=False), dtype=np.float32)
+        peak_st = max(st.as_tuple())
+        scale = m.scale * peak_st
+        tint = None if st.r == st.g == st.b else tuple(c / peak_st for c in st.as_tuple())
+        if tint is not None and not self.v3:
+            self.note("approximated", f"{what}: Mitsuba 0.6 grid media have a grey extinction; sigma_t "
+                      f"{st.as_tuple()} written as its maximum {fmt(peak_st)} with the albedo adjusted")
+            alb = RGB(*(s / peak_st for s in ss.as_tuple())) if peak_st > 0 else alb
+            tint = None
+        el = self.plugin("medium", "heterogeneous", self.uid("medium", name))
+        vol_name = "sigma_t" if self.v3 else "density"
+        vol = self.plugin("volume", "gridvolume")
+        vol.attrs["name"] = vol_name
+        rel, factor, padded = self.vol_file(name, m, density, tint)
+        vol.add(self.prop("string", "filename", rel))
+        p0, p1 = np.asarray(m.p0, dtype=np.float64), np.asarray(m.p1, dtype=np.float64)
+        world = np.asarray(m.transform, dtype=np.float64)
+        if self.v3:
+            box = np.diag([*(p1 - p0), 1.0])
+            box[:3, 3] = p0
+            vol.add(self.transform("to_world", world @ box))
+        else:
+            n = np.array(density.shape[::-1], dtype=np.float64)
+            if padded:  # one cell more on each side (vol_file): samples from p0 - h/2 to p1 + h/2
+                lo, hi = p0 - (p1 - p0) / n / 2, p1 + (p1 - p0) / n / 2
+            else:
+                lo, hi = p0 + (p1 - p0) / n / 2, p1 - (p1 - p0) / n / 2
+            vol.add(El("point", {"name": "min", "x": fmt(lo[0]), "y": fmt(lo[1]), "z": fmt(lo[2])}),
+                    El("point", {"name": "max", "x": fmt(hi[0]), "y": fmt(hi[1]), "z": fmt(hi[2])}))
+            if not np.allclose(world, np.eye(4)):
+                vol.add(self.transform("to_world", world))
+        scale *= factor
+        el.add(vol)
+        if self.v3:
+            el.add(self.value("albedo", alb.r if alb.r == alb.g == alb.b else alb))
+        else:
+            albedo = self.plugin("volume", "constvolume")
+            albedo.attrs["name"] = "albedo"
+            el.add(albedo.add(self.value("value", alb)))
+        if scale != 1.0:
+            el.add(self.prop("float", "scale", scale))
+        self.phase(el, m)
         return el
+
+    def vol_file(self, name: str, m: MD.GridMedium, density: np.ndarray, tint):
+        """The .vol file of a grid medium in the output: (name, factor, padded),
+        the file's values times `factor` being the density.
+
+        A source .vol file is copied when it holds exactly what is needed (one
+        float32 channel; for 0.6 a maximum of 1 and a box from 0.6 itself):
+        factor 1. Otherwise a file is written (Mitsuba 3: the density, times
+        `tint` as three channels for a coloured extinction; 0.6: the density
+        over its peak, padded by one cell on each side with the border values
+        so that its corner samples give the cell-centred lookup inside the
+        box)."""
+        from ...assets.volgrid import read_header, write_vol
+        rel = self.out.unique(f"volumes/{_file_stem(name)}.vol")
+        src = m.filename
+        if src and tint is None and src.lower().endswith(".vol") and self.from_mitsuba:
+            src_path = src if os.path.isabs(src) else os.path.join(self.scene.base_dir, src)
+            try:
+                h = read_header(src_path)
+            except SceneError:
+                h = None
+            fits = h is not None and h["encoding"] == 1 and h["channels"] == 1 \
+                and h["res"] == tuple(density.shape[::-1])
+            if fits and (self.v3 or (self.scene.source_format == "mitsuba-0.6" and float(density.max()) <= 1.0)):
+                self.out.copy(src_path, rel)
+                self.note("asset", f"medium '{name}': grid file copied to {rel}", "note")
+                return rel, 1.0, False
+        if self.v3:
+            data = density if tint is None else density[..., None] * np.asarray(tint, dtype=np.float32)
+            write_vol(self.out.path(rel), data)
+            return rel, 1.0, False
+        peak = float(density.max()) if density.size else 0.0
+        peak = peak if peak > 0 else 1.0
+        write_vol(self.out.path(rel), np.pad(density / np.float32(peak), 1, mode="edge"))
+        return rel, peak, True
 
     # ------------------------------------------------------ render options
 
@@ -1127,7 +1515,9 @@ class _Writer:
         o = self.scene.options
         c, film = o.camera, o.film
         to_world = np.asarray(c.transform, dtype=np.float64) @ CAMERA_MIRROR
-        if c.projection == "perspective":
+        if c.projection in ("perspective", "realistic"):
+            if c.projection == "realistic":  # its thin-lens equivalent (formats/pbrt/lens.py)
+                self.note("approximated", f"realistic camera written as a {c.fov:.4g} degree thin lens")
             el = self.plugin("sensor", "thinlens" if c.lens_radius > 0 else "perspective")
             el.add(self.prop("float", "fov", c.fov), self.prop("string", "fov_axis", c.fov_axis))
             if c.lens_radius > 0:
@@ -1248,6 +1638,18 @@ class _Writer:
                 target = "independent" if kind == "random" else ("multijitter" if self.v3 else "ldsampler")
             self.note("approximated", f"sampler '{kind}' written as Mitsuba's '{target}'", "note")
             kind = target
+        if self.v3 and kind in ("ldsampler", "multijitter", "stratified") and original != kind:
+            # Mitsuba 3 rounds these counts up (measured: ldsampler 32 -> 64,
+            # a power of 4; multijitter 32 -> 35; stratified to a square):
+            # keep the source's count with the closest sampler that takes it
+            n = s.spp
+            square = math.isqrt(n) ** 2 == n
+            fits = {"ldsampler": square and n & (n - 1) == 0, "multijitter": square, "stratified": square}
+            if not fits[kind]:
+                exact = "multijitter" if square else "independent"
+                self.note("approximated", f"{n} samples: Mitsuba 3's {kind} would take more; written as {exact}",
+                          "note")
+                kind = exact
         el = self.plugin("sampler", kind).add(self.prop("integer", "sample_count", s.spp))
         if s.seed is not None:
             el.add(self.prop("integer", "seed", s.seed))
@@ -1334,13 +1736,13 @@ class _Writer:
         return '<?xml version="1.0" encoding="utf-8"?>\n' + head + "\n" + "\n".join(root.render()) + "\n"
 
 
-def exact_rectangle(mesh: S.MeshData, tol: float = 1e-6):
+def exact_rectangle(mesh: S.MeshData, tol: float = 1e-6, ignore_uvs: bool = False):
     """(A, reversed) with mesh = A(canonical rectangle), when the mesh is
     exactly one: 4 vertices forming a parallelogram, 2 triangles split along a
     diagonal, both wound toward A's +z (reversed False) or both against it
     (True), flat normals on that side or none, uvs equal to the canonical
-    rectangle's (scene/shapes.py) or none, no tangents or face ids. None
-    otherwise."""
+    rectangle's (scene/shapes.py) or none (any, with `ignore_uvs`), no
+    tangents or face ids. None otherwise."""
     p, idx = mesh.positions, mesh.indices
     if p is None or idx is None or len(p) != 4 or len(idx) != 2 or mesh.tangents is not None \
             or mesh.face_ids is not None or sorted(set(np.asarray(idx).ravel().tolist())) != [0, 1, 2, 3]:
@@ -1371,7 +1773,7 @@ def exact_rectangle(mesh: S.MeshData, tol: float = 1e-6):
                                                        / np.linalg.norm(mesh.normals, axis=1)[:, None]
                                                        - facing * unit).max() > tol:
                     continue
-                if mesh.uvs is not None:
+                if mesh.uvs is not None and not ignore_uvs:
                     # The canonical rectangle's uv at corner (x, y): ((x+1)/2, (1-y)/2).
                     uv = np.asarray(mesh.uvs, dtype=np.float64)
                     want = {o: (0, 1), j: (1, 1), k: (0, 0), corner: (1, 0)}
@@ -1383,15 +1785,16 @@ def exact_rectangle(mesh: S.MeshData, tol: float = 1e-6):
     return None
 
 
-def exact_box(mesh: S.MeshData, tol: float = 1e-6):
+def exact_box(mesh: S.MeshData, tol: float = 1e-6, ignore_uvs: bool = False):
     """(A, reversed) with mesh = A(canonical cube [-1,1]^3), when the mesh is
     exactly a box: 8 distinct corner positions of a parallelepiped, 12
     triangles, two per face split along a diagonal, all wound outward
     (reversed False) or all inward (True); no uvs (the cube's uv is not
-    defined in the model), normals none or flat per face. None otherwise."""
+    defined in the model; any, with `ignore_uvs`), normals none or flat per
+    face on the side of the winding. None otherwise."""
     p, idx = mesh.positions, mesh.indices
-    if p is None or idx is None or len(idx) != 12 or mesh.uvs is not None or mesh.tangents is not None \
-            or mesh.face_ids is not None:
+    if p is None or idx is None or len(idx) != 12 or (mesh.uvs is not None and not ignore_uvs) \
+            or mesh.tangents is not None or mesh.face_ids is not None:
         return None
     p = np.asarray(p, dtype=np.float64)
     idx = np.asarray(idx)
@@ -1436,8 +1839,8 @@ def exact_box(mesh: S.MeshData, tol: float = 1e-6):
         if mesh.normals is not None:
             nn = np.asarray(mesh.normals, dtype=np.float64)[tri]
             nn = nn / np.linalg.norm(nn, axis=1)[:, None]
-            if np.abs(nn - outward / np.linalg.norm(outward)).max() > tol and \
-                    np.abs(nn + outward / np.linalg.norm(outward)).max() > tol:
+            facing = outward / np.linalg.norm(outward) * (1.0 if sides[-1] else -1.0)  # the winding's side
+            if np.abs(nn - facing).max() > tol:
                 return None
     if len(faces) != 6 or any(len(ts) != 2 for ts in faces.values()) or len(set(sides)) != 1:
         return None
@@ -1446,6 +1849,17 @@ def exact_box(mesh: S.MeshData, tol: float = 1e-6):
         if len(shared) != 2 or abs(np.linalg.norm(shared[0] - shared[1]) - 2 * math.sqrt(2)) > 1e-5:
             return None  # the two triangles must split the face along a diagonal
     return local, not sides[0]
+
+
+def _holds_texture(value) -> bool:
+    """Whether a material (or any value inside it, e.g. a Roughness) refers to a texture."""
+    if isinstance(value, T.TextureRef):
+        return True
+    if dataclasses.is_dataclass(value) and not isinstance(value, type):
+        return any(_holds_texture(getattr(value, f.name)) for f in dataclasses.fields(value))
+    if isinstance(value, (list, tuple)):
+        return any(_holds_texture(v) for v in value)
+    return False
 
 
 def _as_primitive(s: S.TriangleMesh, kind, local: np.ndarray, reverse: bool) -> S.Shape:
@@ -1485,6 +1899,11 @@ def _reflectance_k(r):
     if isinstance(r, (int, float)):
         return one(r)
     return RGB(one(r.r), one(r.g), one(r.b))
+
+
+def _file_stem(name: str) -> str:
+    """`name` as a file name: letters, digits, '-', '_' and '.' kept."""
+    return "".join(c if c.isalnum() or c in "-_." else "_" for c in name).strip(".") or "medium"
 
 
 def _rgb_of(v):

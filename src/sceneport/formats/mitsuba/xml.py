@@ -239,7 +239,9 @@ def _find(name: str, folders: list[str]) -> str | None:
     for d in folders:
         p = os.path.join(d, name)
         if os.path.exists(p):
-            return p
+            # absolute: the model's file names must not depend on the
+            # working directory (the scene's base_dir is absolute)
+            return os.path.abspath(p)
     return None
 
 

@@ -15,6 +15,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from ...assets import curves as curves_io
 from ...diagnostics import Diagnostics, SceneError
 from ...scene import camera as cam
 from ...scene import lights as L
@@ -129,6 +130,7 @@ class _Reader(DirectiveReader):
         self._version_defaults()
         self.gs = _GState(ctm=[np.eye(4), np.eye(4)])
         self.spd_cache: dict[str, SampledSpectrum] = {}
+        self._curve_run: dict | None = None  # the curves being gathered into one Curves (_curve)
 
     def _version_defaults(self):
         """What each version renders with when a directive is absent
@@ -370,6 +372,8 @@ class _Reader(DirectiveReader):
                                 spec_trans=v(ps, "spectrans", 0.0, "float"), diff_trans=v(ps, "difftrans", 1.0, "float"),
                                 flatness=v(ps, "flatness", 0.0, "float"), thin=ps.bool("thin", False),
                                 scatter_distance=v(ps, "scatterdistance", 0.0))
+        if mtype == "hair":
+            return self._hair(ps, base, d)
         if mtype == "measured":
             fn = ps.string("filename", "")
             return M.Measured(**base, filename=fn)
@@ -381,6 +385,34 @@ class _Reader(DirectiveReader):
                                 preset=ps.string("name"), scale=v(ps, "scale", 1.0, "float"),
                                 g=v(ps, "g", 0.0, "float"), roughness=self.roughness(ps, 0.0))
         return self._unknown(mtype, ps, base, d)
+
+    def _hair(self, ps: ParamSet, base: dict, d: Directive) -> M.Hair:
+        """pbrt-v3 src/materials/hair.cpp CreateHairMaterial, pbrt-v4
+        materials.cpp HairMaterial::Create: absorption from sigma_a, else
+        the colour (v3 "color", v4 "reflectance" or "color"), else melanin
+        (a missing concentration is 0); with none, melanin 1.3/0. Later
+        ones are ignored with a warning, as pbrt does."""
+        v = self.value
+        sigma_a = v(ps, "sigma_a", None)
+        refl = v(ps, "reflectance", None) if self.v4 else None
+        colour = v(ps, "color", None)
+        refl = colour if refl is None else refl
+        eu, pheo = v(ps, "eumelanin", None, "float"), v(ps, "pheomelanin", None, "float")
+        given = [k for k, x in (("sigma_a", sigma_a), ("reflectance", refl), ("melanin", eu if eu is not None
+                                                                               else pheo)) if x is not None]
+        for k in given[1:]:
+            self.warn("unused-parameter", f"hair: \"{k}\" ignored since \"{given[0]}\" was given (pbrt's "
+                      "precedence)", d.loc)
+        h = M.Hair(**base, eta=v(ps, "eta", 1.55, "float"), beta_m=v(ps, "beta_m", 0.3, "float"),
+                   beta_n=v(ps, "beta_n", 0.3, "float"), alpha=v(ps, "alpha", 2.0, "float"))
+        if sigma_a is not None:
+            h.sigma_a = sigma_a
+        elif refl is not None:
+            h.reflectance = refl
+        elif eu is not None or pheo is not None:
+            h.eumelanin = 0.0 if eu is None else eu
+            h.pheomelanin = 0.0 if pheo is None else pheo
+        return h
 
     def _eta(self, ps: ParamSet, default, name="eta"):
         p = ps.find(name, ("float", "spectrum", "texture"))
@@ -451,6 +483,9 @@ class _Reader(DirectiveReader):
         elif cls == "checkerboard":
             tex = T.CheckerboardTexture(key, kind, tex1=v("tex1", 1.0), tex2=v("tex2", 0.0), mapping=mapping,
                                         dimension=ps.int("dimension", 2))
+            if tex.dimension == 3:  # a solid texture: world-to-texture as for fbm (passes/procedural.py)
+                from ...passes import procedural as proc
+                tex.mapping = proc.solid_mapping(np.linalg.inv(self.gs.ctm[0]) if self.v4 else self.gs.ctm[0])
             aamode = None if self.v4 else ps.find("aamode", ("string",))
             if aamode is not None:
                 self.warn("dropped", f"checkerboard \"aamode\" {aamode.values[0]} (pbrt-v3's antialiasing "
@@ -465,7 +500,25 @@ class _Reader(DirectiveReader):
         elif cls == "constant":
             tex = T.ConstantTexture(key, kind, value=v("value", 1.0))
         else:
-            params = keep_rest(ps)
+            # procedural textures: known ones keep parsed values under their pbrt
+            # names (passes/procedural.py translates them); the rest verbatim
+            from ...passes import procedural as proc
+            spec = proc.spec_of(self.version, cls)
+            params = {}
+            for sp in spec.params if spec is not None else ():
+                pname = proc.param_name(sp, self.version)
+                if sp.kind == "int":
+                    params[pname] = ps.int(pname, proc.param_default(sp, self.version))
+                elif sp.kind == "float":
+                    params[pname] = ps.float(pname, proc.param_default(sp, self.version))
+                else:
+                    params[pname] = v(pname, proc.param_default(sp, self.version))
+            if spec is not None and spec.solid:
+                # v3 gives the CTM itself to IdentityMapping3D as world-to-texture
+                # (api.cpp pbrtTexture); v4 its inverse (textures.cpp TextureMapping3D::Create)
+                ctm = self.gs.ctm[0]
+                mapping = proc.solid_mapping(np.linalg.inv(ctm) if self.v4 else ctm)
+            params.update(keep_rest(ps))
             tex = T.ProceduralTexture(key, kind, type=cls, source_format=self.version, params=params, mapping=mapping)
         self.tex_keys[(kind, name)] = key
         self.scene.textures[key] = tex
@@ -661,13 +714,12 @@ class _Reader(DirectiveReader):
                 raise SceneError("loopsubdiv: needs \"integer indices\" and \"point P\"", d.loc)
             shape = S.SubdivisionSurface(**common, mesh=S.MeshData(pts, tri_indices(idx, len(pts), d)),
                                          levels=_first(ps.int("levels"), None if self.v4 else ps.int("nlevels"), 3))
+        elif stype == "bilinearmesh" and self.v4:
+            shape = S.TriangleMesh(**common, mesh=self._bilinear_mesh(ps, d))
         elif stype == "curve":
-            pts = ps.vectors("P", ("point3", "point"), 3)
-            w = ps.float("width", 1.0)
-            shape = S.Curves(**common, points=pts, basis=ps.string("basis", "bezier"), degree=ps.int("degree", 3),
-                             curve_type=ps.string("type", "flat"), width0=ps.float("width0", w),
-                             width1=ps.float("width1", w), normals=ps.vectors("N", ("normal3", "normal"), 3),
-                             split_depth=ps.int("splitdepth", 3))
+            shape = self._curve(ps, d, common)
+            if shape is None:  # appended to the Curves of the previous statement
+                return
         else:
             params = keep_rest(ps)
             self.warn("unknown-type", f"shape '{stype}' has no canonical type; kept as unknown", d.loc)
@@ -676,6 +728,106 @@ class _Reader(DirectiveReader):
             self.current_group.shapes.append(shape)
         else:
             self.scene.shapes.append(shape)
+
+    def _bilinear_mesh(self, ps: ParamSet, d: Directive) -> S.MeshData:
+        """pbrt-v4 `bilinearmesh` (shapes.cpp BilinearPatch::CreateMesh) as
+        triangles: exact for planar patches (passes/bilinear.py)."""
+        from ...passes.bilinear import triangulate
+        pts = ps.vectors("P", ("point3",), 3)
+        if pts is None:
+            raise SceneError("bilinearmesh: needs \"point3 P\"", d.loc)
+        idx = ps.ints("indices")
+        if idx is None:
+            if len(pts) != 4:
+                raise SceneError("bilinearmesh: needs \"integer indices\" (4 per patch) unless P has 4 points", d.loc)
+            idx = np.arange(4)
+        if len(idx) % 4:
+            raise SceneError(f"bilinearmesh: {len(idx)} indices is not a multiple of 4", ps.find("indices").loc)
+        if len(idx) and (idx.min() < 0 or idx.max() >= len(pts)):
+            raise SceneError(f"bilinearmesh: an index is outside the {len(pts)} points of P", ps.find("indices").loc)
+        uv = ps.vectors("uv", ("point2",), 2)
+        normals = ps.vectors("N", ("normal", "normal3"), 3)
+        for arr, name in ((uv, "uv"), (normals, "N")):
+            if arr is not None and len(arr) != len(pts):
+                raise SceneError(f"bilinearmesh: {len(arr)} \"{name}\" values for {len(pts)} points",
+                                 ps.find(name).loc)
+        faces = ps.ints("faceIndices")
+        if faces is not None:
+            self.warn("dropped", "bilinearmesh faceIndices (for ptex) are not kept", ps.find("faceIndices").loc)
+        mesh, curved = triangulate(pts, idx, uv, normals)
+        self.warn("approximated", f"bilinearmesh read as a triangle mesh ({len(idx) // 4} patches; "
+                  + (f"{curved} non-planar ones tessellated into 8x8 grids" if curved else "all planar: exact")
+                  + "); pbrt-v4 output writes it as trianglemesh", d.loc, "note")
+        return mesh
+
+    def _curve(self, ps: ParamSet, d: Directive, common: dict) -> S.Curves | None:
+        """One pbrt `curve`, checked as pbrt-v4 shapes.cpp Curve::Create checks
+        it. Consecutive curves with the same attributes (a hair file: thousands
+        of them) are gathered into one Curves with `curve_offsets`; their arrays
+        are joined once, in _flush_curves."""
+        pts = ps.vectors("P", ("point3", "point"), 3)
+        if pts is None:
+            raise SceneError("curve: needs \"point3 P\"", d.loc)
+        w = ps.float("width", 1.0)
+        w0, w1 = ps.float("width0", w), ps.float("width1", w)
+        basis, degree = ps.string("basis", "bezier"), ps.int("degree", 3)
+        ctype = ps.string("type", "flat")
+        if ctype not in ("flat", "cylinder", "ribbon"):
+            self.warn("invalid-value", f"curve type \"{ctype}\" is unknown; pbrt uses \"cylinder\"", d.loc)
+            ctype = "cylinder"
+        try:
+            nseg = curves_io.segment_count(len(pts), basis, degree)
+        except ValueError as e:
+            raise SceneError(f"curve: {e}", d.loc) from None
+        normals = ps.vectors("N", ("normal3", "normal"), 3)
+        if ctype == "ribbon" and (normals is None or len(normals) != nseg + 1):
+            raise SceneError(f"curve: a ribbon needs {nseg + 1} normals \"N\" (one per segment end)", d.loc)
+        if ctype != "ribbon" and normals is not None:
+            self.warn("unused-parameter", "curve normals are only used by \"ribbon\" curves (pbrt ignores them)",
+                      d.loc)
+            normals = None
+        split = ps.int("splitdepth", 3)
+        target = self.current_group.shapes if self.current_group is not None else self.scene.shapes
+        run = self._curve_run
+        if (run is not None and target and target[-1] is run["shape"] and common.get("emission") is None
+                and common.get("alpha") is None and run["key"] == (basis, degree, ctype, split)):
+            prev = run["shape"]
+            same = (_same_matrix(prev.transform, common["transform"]) and prev.material == common["material"]
+                    and prev.reverse_orientation == common["reverse_orientation"]
+                    and prev.media == common.get("media")
+                    and _same_matrix(prev.transform_end, common["transform_end"]))
+            if same:
+                run["points"].append(pts)
+                run["widths"].append((w0, w1))
+                if normals is not None:
+                    run["normals"].append(normals)
+                return None
+        self._flush_curves()
+        shape = S.Curves(**common, points=pts, basis=basis, degree=degree, curve_type=ctype, width0=w0, width1=w1,
+                         normals=normals, split_depth=split)
+        if shape.emission is None and shape.alpha is None:
+            self._curve_run = {"shape": shape, "key": (basis, degree, ctype, split), "points": [pts],
+                               "widths": [(w0, w1)], "normals": [normals] if normals is not None else []}
+        return shape
+
+    def _flush_curves(self):
+        """Join the gathered curves of the current run into its Curves."""
+        run = self._curve_run
+        self._curve_run = None
+        if run is None or len(run["points"]) == 1:
+            return
+        c = run["shape"]
+        counts = np.fromiter((len(p) for p in run["points"]), dtype=np.int64, count=len(run["points"]))
+        c.points = np.concatenate(run["points"])
+        c.curve_offsets = np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
+        if run["normals"]:
+            c.normals = np.concatenate(run["normals"])
+        w = np.asarray(run["widths"], dtype=np.float64)
+        if (w == w[0]).all():
+            c.width0, c.width1 = float(w[0, 0]), float(w[0, 1])
+        else:  # per-curve width0/width1, put exactly on the control points
+            c.widths = curves_io.greville_widths(c.curve_offsets, c.basis, c.degree, w[:, 0], w[:, 1])
+            c.width0, c.width1 = float(w[0, 0]), float(w[0, 1])
 
     def _inline_mesh(self, ps: ParamSet, d: Directive) -> S.MeshData:
         pts = ps.vectors("P", ("point3", "point"), 3)
@@ -746,6 +898,7 @@ class _Reader(DirectiveReader):
                 c.fov, c.fov_axis = fov, "smaller"
             elif ctype == "realistic":
                 c.params.update(keep_rest(ps, "pbrt:"))
+                self.realistic_loc = d.loc
         elif ctype in ("environment", "spherical"):
             c.projection = "spherical"
             mapping = ps.string("mapping", "equalarea") if self.v4 else "equirectangular"
@@ -902,7 +1055,35 @@ class _Reader(DirectiveReader):
 
     # ----------------------------------------------------------- the driver
 
+    def _realistic_as_thin_lens(self):
+        """Field of view, lens radius and focus distance of the thin lens
+        other renderers get for a realistic camera (formats/pbrt/lens.py);
+        pbrt writers keep the lens file."""
+        from . import lens
+        opts = self.scene.options
+        c, loc = opts.camera, self.realistic_loc
+        name = (c.params.get("pbrt:string lensfile") or [""])[0]
+        aperture = (c.params.get("pbrt:float aperturediameter") or [1.0])[0]
+        focus = (c.params.get("pbrt:float focusdistance") or [10.0])[0]
+        path = name if os.path.isabs(name) else os.path.join(self.scene.base_dir, name)
+        try:
+            rows = lens.read_lens_file(path)
+            eq = lens.thin_lens_equivalent(rows, opts.film.diagonal_mm, opts.film.width, opts.film.height,
+                                           float(focus), float(aperture))
+        except (OSError, ValueError) as e:
+            self.warn("approximated", f"realistic camera: lens file '{name}': {e}; other renderers get a "
+                      f"{c.fov:g} degree pinhole", loc)
+            return
+        c.fov, c.fov_axis = eq["fov"], "smaller"
+        c.lens_radius, c.focus_distance = eq["lens_radius"], eq["focus_distance"]
+        self.warn("approximated", f"realistic camera: lens '{name}' (effective focal length "
+                  f"{eq['focal_length_mm']:.4g} mm) is a thin lens of {eq['fov']:.4g} degrees and radius "
+                  f"{eq['lens_radius']:.4g} for other renderers", loc, "note")
+
     def _finish(self):
+        if getattr(self, "realistic_loc", None) is not None and self.scene.options.camera.projection == "realistic":
+            self._realistic_as_thin_lens()
+        self._flush_curves()
         opts = self.scene.options
         if self.v4:
             c = opts.camera
@@ -985,6 +1166,14 @@ class _Reader(DirectiveReader):
 
     def _d_AreaLightSource(self, d):
         self.gs.area_light = (d.args[0], self._params(d, "light"), d)
+
+
+def _same_matrix(a, b) -> bool:
+    """Equal 4x4 float64 matrices, or both None (bytes: cheap enough to run
+    once per curve of a hair file)."""
+    if a is None or b is None:
+        return a is None and b is None
+    return a.tobytes() == b.tobytes()
 
 
 def _first(*values):

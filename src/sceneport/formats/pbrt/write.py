@@ -15,6 +15,7 @@ import os
 
 import numpy as np
 
+from ...assets import curves as curves_io
 from ...diagnostics import Diagnostics, SceneError
 from ...output import Output
 from ...scene import lights as L
@@ -327,6 +328,17 @@ class _Writer:
             ps += self.roughness(m.roughness)
             kind = "subsurface" if v4 or m.reflectance is None else "kdsubsurface"
             return kind, ps
+        if isinstance(m, M.Hair):
+            # pbrt-v3 hair.cpp reads "color", pbrt-v4 "reflectance" (and "color")
+            if m.sigma_a is not None:
+                ps.append(v("sigma_a", m.sigma_a)[0])
+            elif m.reflectance is not None:
+                ps.append(v("reflectance" if v4 else "color", m.reflectance)[0])
+            else:
+                ps += [v("eumelanin", m.eumelanin, kind="float")[0], v("pheomelanin", m.pheomelanin, kind="float")[0]]
+            for key in ("eta", "beta_m", "beta_n", "alpha"):
+                ps.append(v(key, getattr(m, key), kind="float")[0])
+            return "hair", ps
         if isinstance(m, M.Measured):
             if v4:
                 return "measured", ps + [f'"string filename" "{self.asset(m.filename)}"']
@@ -425,6 +437,9 @@ class _Writer:
             ps += [v("tex1", t.tex1, kind=t.kind)[0], v("tex2", t.tex2, kind=t.kind)[0]]
             if t.dimension != 2:
                 ps.append(f'"integer dimension" [ {t.dimension} ]')
+            if t.dimension == 3 and t.mapping.kind == "3d":
+                self.solid_texture_lines(t, kind, cls, ps, t.mapping)
+                return
         elif isinstance(t, T.ScaleTexture):
             cls = "scale"
             if self.v4:
@@ -449,33 +464,87 @@ class _Writer:
             cls = "constant"
             ps.append(v("value", t.value, kind=t.kind)[0])
         elif isinstance(t, T.ProceduralTexture):
-            cls = t.type
-            if t.source_format not in ("pbrt-v3", "pbrt-v4"):
-                self.note("approximated", f"texture '{t.name}': {t.source_format} procedural '{t.type}' written as a constant")
-                cls, ps = "constant", [v("value", 0.5, kind=t.kind)[0]]
-            else:
-                ps += [self.raw_param(k, val) for k, val in t.params.items()]
-                if t.type == "uv" and self.v4:
-                    self.note("dropped", f"texture '{t.name}': pbrt-v4 has no 'uv' texture")
-                    cls, ps = "constant", [v("value", 0.5, kind=t.kind)[0]]
+            self.procedural(t, kind)
+            return
         else:
             raise SceneError(f"texture '{t.name}': no pbrt writer for {type(t).__name__}")
         self.texture_line(t, kind, cls, ps)
+
+    def procedural(self, t: T.ProceduralTexture, kind: str) -> None:
+        """A procedural texture through the table of passes/procedural.py."""
+        from ...passes import procedural as proc
+        tr = proc.translate(t, self.version)
+        if tr is None:
+            fb = proc.fallback(t, self.version)
+            if fb is not None:
+                self.note(fb[1], f"texture '{t.name}': {fb[2]}")
+                self.texture(fb[0])
+                return
+            self.note("approximated", f"texture '{t.name}': {t.source_format} procedural '{t.type}' has no "
+                      f"{self.version} equivalent; written as a constant 0.5")
+            self.texture_line(t, kind, "constant", [self.spectrum("value", 0.5, kind=t.kind)[0]])
+            return
+        cls, params, mapping = tr
+        spec = proc.spec_of(self.version, cls)
+        kinds = {p.canon: p.kind for p in spec.params} if spec is not None else {}
+        ps = []
+        for name, val in params.items():
+            if " " in name:  # kept verbatim: "type name"
+                ps.append(self.raw_param(name, val))
+            elif kinds.get(name) == "int":
+                ps.append(f'"integer {name}" [ {int(val)} ]')
+            elif kinds.get(name) == "float":
+                ps.append(f'"float {name}" [ {fmt(float(val))} ]')
+            else:
+                ps.append(self.spectrum(name, val, kind=t.kind)[0])
+        if spec is not None and spec.solid:
+            if mapping.kind != "3d":
+                self.note("approximated", f"texture '{t.name}': a solid texture mapped by {t.source_format} "
+                          f"'{mapping.kind}' is written in world space")
+            self.solid_texture_lines(t, kind, cls, ps, mapping)
+            return
+        self.texture_line(t, kind, cls, self._mapping(mapping) + ps)
+
+    def solid_texture_lines(self, t, kind: str, cls: str, ps: list[str], mapping: T.UVMapping) -> None:
+        """A solid texture inside its own CTM: pbrt-v3 uses the CTM as
+        world-to-texture, pbrt-v4 its inverse (passes/procedural.py)."""
+        from ...passes import procedural as proc
+        w2t = proc.solid_w2t(mapping)
+        ctm = np.linalg.inv(w2t) if self.v4 else w2t
+        if not is_identity(ctm):
+            # pbrt-v3's AttributeEnd would forget the texture (textures are graphics
+            # state, api.cpp); v4 keeps textures and rejects TransformBegin in the world
+            begin, end = ("AttributeBegin", "AttributeEnd") if self.v4 else ("TransformBegin", "TransformEnd")
+            self.emit(begin)
+            self.emit(f"Transform [ {fmt_list(to_pbrt_matrix(ctm))} ]", 1)
+            self.emit(f'Texture "{t.name}" "{kind}" "{cls}"', 1)
+            for p in ps:
+                self.emit(p, 2)
+            self.emit(end)
+        else:
+            self.emit(f'Texture "{t.name}" "{kind}" "{cls}"')
+            for p in ps:
+                self.emit(p, 1)
 
     def texture_line(self, t, kind, cls, ps):
         # 3D mappings are relative to the CTM at the Texture directive.
         m = getattr(t, "mapping", None)
         frame = m.transform if m is not None and m.kind != "uv" and not is_identity(m.transform) else None
+        # pbrt-v3 keeps named textures in the graphics state, so AttributeEnd
+        # would drop this one (api.cpp pbrtAttributeEnd): only the CTM is scoped
+        begin, end = ("AttributeBegin", "AttributeEnd") if self.v4 else ("TransformBegin", "TransformEnd")
         if frame is not None:
-            self.emit("AttributeBegin")
+            self.emit(begin)
             self.emit(f"Transform [ {fmt_list(to_pbrt_matrix(np.linalg.inv(frame)))} ]", 1)
         self.emit(f'Texture "{t.name}" "{kind}" "{cls}"', 1 if frame is not None else 0)
         for p in ps:
             self.emit(p, 2 if frame is not None else 1)
         if frame is not None:
-            self.emit("AttributeEnd")
+            self.emit(end)
 
     def _mapping(self, m: T.UVMapping) -> list[str]:
+        if m.kind in ("3d", "uv3d", "local3d"):
+            return []  # a solid texture's mapping is its CTM (solid_texture_lines)
         ps = []
         if m.kind != "uv":
             ps.append(f'"string mapping" "{m.kind}"')
@@ -553,6 +622,12 @@ class _Writer:
         self.transform(s.transform, s.transform_end, e)
         if s.reverse_orientation:
             e("ReverseOrientation")
+        if isinstance(s, S.Curves):  # one `curve` statement per curve (or per segment)
+            alpha = [self.spectrum("alpha", s.alpha, kind="float")[0]] if s.alpha is not None else []
+            for line in self.curve_statements(s):
+                e(line + (" " + " ".join(alpha) if alpha else ""))
+            self.emit("AttributeEnd", indent)
+            return
         stype, ps = self.shape_params(s)
         if s.alpha is not None:
             ps.append(self.spectrum("alpha", s.alpha, kind="float")[0])
@@ -560,6 +635,56 @@ class _Writer:
         for p in ps:
             self.emit(p, indent + 2)
         self.emit("AttributeEnd", indent)
+
+    def curve_statements(self, s: S.Curves) -> list[str]:
+        """`Shape "curve"` lines for canonical curves. A curve whose width is
+        linear along it (pbrt's width0 -> width1) is written in its own basis;
+        otherwise, and always for rs_pbrt (its create_curve_shape takes 4
+        Bezier points only), each segment becomes a cubic Bezier curve (pbrt-v4
+        shapes.cpp Curve::Create does the same split) with the segment's end
+        widths."""
+        pt = "point3" if self.v4 else "point"
+        offsets = curves_io.offsets_of(s.points, s.curve_offsets)
+        pts = np.asarray(s.points, np.float64)
+        widths = curves_io.point_widths(s)
+        w0, w1, linear = curves_io.end_widths(pts, widths, offsets, s.basis, s.degree)
+        nseg = curves_io.segment_counts(np.diff(offsets), s.basis, s.degree)
+        extra = ""
+        if s.curve_type != "flat":
+            extra += f' "string type" "{s.curve_type}"'
+        if s.split_depth != 3:
+            extra += f' "integer splitdepth" [ {s.split_depth} ]'
+        normals = None if s.normals is None else np.asarray(s.normals, np.float64)
+        nstart = np.concatenate([[0], np.cumsum(nseg + 1)])
+        split = ~linear if self.out.renderer != "rs_pbrt" else np.ones(len(nseg), dtype=bool)
+        if (~linear).any():
+            self.note("approximated", f"curves '{s.name}': pbrt widths are linear along a curve; "
+                      f"{int((~linear).sum())} curve(s) with other widths are written one curve per segment "
+                      "with the widths at the segment ends")
+        head = ("" if (s.basis, s.degree) == ("bezier", 3)
+                else f' "string basis" "{s.basis}" "integer degree" [ {s.degree} ]')
+        segs = first = None
+        if split.any():
+            segs, _, _ = curves_io.bezier_segments(np.column_stack([pts, widths]), offsets, s.basis, s.degree)
+            first = np.concatenate([[0], np.cumsum(nseg)[:-1]])
+        lines = []
+        for i in range(len(nseg)):
+            if not split[i]:
+                line = (f'Shape "curve" "{pt} P" [ {fmt_array(pts[offsets[i]:offsets[i + 1]])} ]{head}'
+                        f' "float width0" [ {fmt(float(w0[i]))} ] "float width1" [ {fmt(float(w1[i]))} ]{extra}')
+                if normals is not None:
+                    line += f' "normal N" [ {fmt_array(normals[nstart[i]:nstart[i + 1]])} ]'
+                lines.append(line)
+                continue
+            for k in range(int(nseg[i])):
+                seg = segs[first[i] + k]
+                line = (f'Shape "curve" "{pt} P" [ {fmt_array(seg[:, :3])} ]'
+                        f' "float width0" [ {fmt(float(seg[0, 3]))} ]'
+                        f' "float width1" [ {fmt(float(seg[3, 3]))} ]{extra}')
+                if normals is not None:
+                    line += f' "normal N" [ {fmt_array(normals[nstart[i] + k:nstart[i] + k + 2])} ]'
+                lines.append(line)
+        return lines
 
     def transform(self, m0, m1, e):
         if m1 is not None and not np.array_equal(m0, m1):
@@ -605,16 +730,6 @@ class _Writer:
             pt = "point3" if self.v4 else "point"
             return "loopsubdiv", [f'"integer levels" [ {s.levels} ]', f'"integer indices" [ {fmt_array(s.mesh.indices)} ]',
                                   f'"{pt} P" [ {fmt_array(s.mesh.positions)} ]']
-        if isinstance(s, S.Curves):
-            pt = "point3" if self.v4 else "point"
-            ps = [f'"{pt} P" [ {fmt_array(s.points)} ]', f'"string basis" "{s.basis}"', f'"integer degree" [ {s.degree} ]',
-                  f'"string type" "{s.curve_type}"', f'"float width0" [ {fmt(s.width0)} ]',
-                  f'"float width1" [ {fmt(s.width1)} ]']
-            if s.normals is not None:
-                ps.append(f'"{"normal" if self.v4 else "normal"} N" [ {fmt_array(s.normals)} ]')
-            if s.split_depth != 3:
-                ps.append(f'"integer splitdepth" [ {s.split_depth} ]')
-            return "curve", ps
         if isinstance(s, S.UnknownShape):
             if s.source_format in ("pbrt-v3", "pbrt-v4") and (s.source_format == self.version or not self.v4):
                 return s.type, [self.raw_param(k, val) for k, val in s.params.items()]
@@ -724,7 +839,14 @@ class _Writer:
                 s, f = self.spectrum("I", light.intensity, light=True)
                 ps.append(s)
                 scale *= f
-            ps.append(f'"string {"filename" if self.v4 else "mapname"}" "{self.asset(light.filename)}"')
+            if getattr(light, "image", None) is not None:
+                # an image a reader converted (passes/projector.py): pbrt-v3 and v4 read EXR
+                from ...assets.images import write_image
+                rel = self.out.unique(f"textures/{light.name or 'projection'}.exr")
+                write_image(self.out.path(rel), np.asarray(light.image, dtype=np.float32))
+                ps.append(f'"string {"filename" if self.v4 else "mapname"}" "{rel}"')
+            else:
+                ps.append(f'"string {"filename" if self.v4 else "mapname"}" "{self.asset(light.filename)}"')
             if ltype == "projection":
                 ps.append(f'"float fov" [ {fmt(light.fov)} ]')
         elif isinstance(light, (L.SunLight, L.SkyLight)):
@@ -813,10 +935,17 @@ class _Writer:
                 self.note("approximated", "pbrt-v3 environment camera is equirectangular; equal-area mapping changed")
         elif c.projection == "realistic":
             ctype = "realistic"
-            ps += [self.raw_param(k[5:], v) for k, v in c.params.items() if k.startswith("pbrt:")]
+            for k, v in c.params.items():
+                if k == "pbrt:string lensfile" and v:
+                    v = [self.asset(str(v[0]))]  # the lens file goes with the scene
+                if k.startswith("pbrt:"):
+                    ps.append(self.raw_param(k[5:], v))
         else:
             raise SceneError(f"no pbrt camera for projection '{c.projection}'")
-        if c.projection in ("perspective", "orthographic", "realistic") and c.lens_radius > 0:
+        # a realistic camera's lens and focus are its lens file's and its own
+        # aperturediameter/focusdistance; lens_radius is the thin-lens
+        # equivalent kept for other renderers (formats/pbrt/lens.py)
+        if c.projection in ("perspective", "orthographic") and c.lens_radius > 0:
             ps += [f'"float lensradius" [ {fmt(c.lens_radius)} ]', f'"float focaldistance" [ {fmt(c.focus_distance)} ]']
         if c.screen_window is not None:
             ps.append(f'"float screenwindow" [ {fmt_list(c.screen_window)} ]')
@@ -1007,11 +1136,14 @@ class _Writer:
             mtype = "homogeneous"
         elif isinstance(m, MD.GridMedium):
             mtype = "uniformgrid" if self.v4 else "heterogeneous"
-            if m.density is None:
-                self.note("dropped", f"medium '{name}': grid read from '{m.filename}' cannot be written inline yet")
+            # a grid known only by its file (a Mitsuba .vol) is read: pbrt-v3
+            # heterogeneous and pbrt-v4 uniformgrid hold their density inline
+            from ...assets.volgrid import writable_density
+            density = writable_density(m, self.scene, f"medium '{name}'", self.note, to_pbrt=True)
+            if density is None:
                 mtype = "homogeneous"
             else:
-                d = np.asarray(m.density)
+                d = np.asarray(density)
                 nz, ny, nx = d.shape
                 pt = "point3" if self.v4 else "point"
                 ps += [f'"integer nx" [ {nx} ]', f'"integer ny" [ {ny} ]', f'"integer nz" [ {nz} ]',
@@ -1019,7 +1151,11 @@ class _Writer:
                        f'"{pt} p1" [ {fmt_list(m.p1)} ]']
         elif isinstance(m, MD.UnknownMedium) and m.source_format == self.version:
             mtype = m.type
-            ps += [self.raw_param(k, v) for k, v in m.params.items()]
+            params = dict(m.params)
+            if isinstance(params.get("string filename"), list) and len(params["string filename"]) == 1:
+                # pbrt-v4 nanovdb (media.cpp NanoVDBMedium::Create): the grid file is copied along
+                params["string filename"] = [self.asset(params["string filename"][0])]
+            ps += [self.raw_param(k, v) for k, v in params.items()]
         else:
             self.note("approximated", f"medium '{name}' of unknown type written as homogeneous")
             mtype = "homogeneous"
@@ -1352,7 +1488,10 @@ def _unknown_colour(m: M.Unknown):
     for key, val in m.params.items():
         t, _, name = key.partition(" ")
         if name in ("Kd", "reflectance", "color", "diffuse_reflectance", "kd", "base_color") and t in ("rgb", "color"):
-            return RGB(*val[:3])
+            if isinstance(val, RGB):  # Mitsuba's unknown plugins keep parsed colours
+                return val
+            if isinstance(val, (list, tuple)) and len(val) >= 3 and all(isinstance(x, (int, float)) for x in val[:3]):
+                return RGB(*val[:3])
     return 0.5
 
 

@@ -17,10 +17,11 @@ STATUS = {
     "bsdfs": "lambert, oren_nayar, plastic, rough_plastic, conductor, rough_conductor, dielectric, "
              "rough_dielectric, thinsheet, mirror, mixed, transparency, null, forward, diffuse_transmission; "
              "others kept as unknown",
-    "primitives": "mesh (.wo3, .obj), quad, disk, sphere, cube, cylinder, point, infinite_sphere, skydome",
+    "primitives": "mesh (.wo3, .obj), quad, disk, sphere, cube, cylinder, point, infinite_sphere, skydome, "
+                  "curves (.fiber, .hair, .obj)",
     "textures": "bitmap, checker, constant; disk, blade, ies kept by name",
     "media": "homogeneous; others kept as unknown",
-    "not yet": "curves (.fiber files), per-triangle bsdf lists, instances",
+    "not yet": "per-triangle bsdf lists, instances",
 }
 
 

@@ -12,6 +12,7 @@ import os
 
 import numpy as np
 
+from ...assets import curves as curves_io
 from ...diagnostics import Diagnostics, SceneError, SourceLoc
 from ...scene import camera as cam
 from ...scene import lights as L
@@ -256,6 +257,28 @@ class _Reader:
             pbrt_name = "Cu"
         return NamedSpectrum(f"metal-{pbrt_name}-eta"), NamedSpectrum(f"metal-{pbrt_name}-k")
 
+    def _hair(self, b: JObject, tint_lost) -> M.Material:
+        """Tungsten hair (src/core/bsdfs/HairBcsdf.cpp: defaults scale_angle 2
+        degrees, melanin_ratio 0.5, melanin_concentration 0.25, roughness 0.1,
+        index 1.55) in pbrt's terms (formats/hair.py): melanin exactly, beta_m
+        with the same longitudinal variance, beta_n with the azimuthal
+        Gaussian's standard deviation (approximated: other lobe shape)."""
+        from ..hair import TUNGSTEN_ETA, beta_m_from_tungsten, beta_n_from_tungsten
+        tint_lost("hair")
+        sigma_a = self.vec(b, "sigma_a")  # fromJson: a given sigma_a overrides the melanin
+        ratio = self.num(b, "melanin_ratio", 0.5)
+        conc = self.num(b, "melanin_concentration", 0.25)
+        rough = self.num(b, "roughness", 0.1)
+        self.diags.add("approximated", "hair: Tungsten's azimuthal roughness (a wrapped Gaussian) read as pbrt's "
+                       "beta_n of the same standard deviation", self.loc(b, "type"), "note", formats=(FORMAT,))
+        hair = M.Hair(eta=TUNGSTEN_ETA, beta_m=beta_m_from_tungsten(rough), beta_n=beta_n_from_tungsten(rough),
+                      alpha=self.num(b, "scale_angle", 2.0))
+        if sigma_a is not None:
+            hair.sigma_a = RGB(*sigma_a)
+        else:
+            hair.eumelanin, hair.pheomelanin = conc * (1.0 - ratio), conc * ratio
+        return hair
+
     def _bsdf_family(self, b: JObject, btype: str, albedo, where) -> M.Material:
         def tint_lost(what):
             if albedo != 1.0:
@@ -337,6 +360,8 @@ class _Reader:
         if btype == "diffuse_transmission":
             t = self.num(b, "transmittance", 0.5)
             return M.DiffuseTransmission(reflectance=albedo, transmittance=t, scale=1.0)
+        if btype == "hair":
+            return self._hair(b, tint_lost)
         params = {k: b.take(k) for k in list(b) if k != "name"}  # raw JSON, for the Tungsten writer
         self.diags.add("unknown-type", f"bsdf '{btype}' has no canonical family; kept as unknown",
                        self.loc(b, "type"), formats=(FORMAT,))
@@ -510,15 +535,20 @@ class _Reader:
         return S.Cylinder(transform=frame @ X.DISK_FROM_CANONICAL, radius=0.5 * max(sx, sz),
                           z_min=-0.5 * sy, z_max=0.5 * sy)
 
-    def _mesh(self, p: JObject, m: np.ndarray, where) -> S.TriangleMesh:
+    def _file(self, p: JObject, what: str, where) -> tuple[str, str, SourceLoc]:
+        """The primitive's "file": (as written, full path, its location)."""
         file = self.string(p, "file")
         if file is None:
-            raise SceneError("mesh without \"file\"", where)
+            raise SceneError(f"{what} without \"file\"", where)
         fwhere = self.vloc(p, "file")
         full = file if os.path.isabs(file) else os.path.join(self.scene.base_dir, file)
         if not os.path.exists(full):
-            raise SceneError(f"mesh file not found: '{file}'", fwhere)
+            raise SceneError(f"{what} file not found: '{file}'", fwhere)
         self.scene.source_files.append(os.path.abspath(full))
+        return file, full, fwhere
+
+    def _mesh(self, p: JObject, m: np.ndarray, where) -> S.TriangleMesh:
+        file, full, fwhere = self._file(p, "mesh", where)
         smooth = self.flag(p, "smooth", False)  # TriangleMesh.cpp defaults
         if self.flag(p, "backface_culling", False):
             self.diags.add("approximated", "backface_culling dropped", self.loc(p, "backface_culling"),
@@ -563,12 +593,91 @@ class _Reader:
                                                    pos[idx[:, 2]] - pos[idx[:, 0]]), axis=1).sum())
 
     def _curves(self, p: JObject, m: np.ndarray, where) -> S.Shape:
-        file = self.string(p, "file")
-        params = {k: p.take(k) for k in ("mode", "curve_taper", "subsample", "curve_thickness") if k in p}
-        params["file"] = file
-        self.diags.add("unsupported", "curves: Tungsten's .fiber curve files are not read yet; kept as "
-                       "an unknown shape", where, formats=(FORMAT,))
-        return S.UnknownShape(transform=m, type="curves", source_format=FORMAT, params=params)
+        """Curves.cpp: uniform quadratic b-splines (BSpline::quadratic) whose
+        node `w` is a radius (intersectHalfCylinder hits within `w` of the
+        axis), read from .fiber or .hair (CurveIO.cpp load); the transform's
+        average scale scales the radii (prepareForRender)."""
+        bsdf_given = "bsdf" in p
+        file, full, fwhere = self._file(p, "curves", where)
+        lower = file.lower()
+        if not lower.endswith((".fiber", ".hair", ".obj")):
+            # CurveIO.cpp load: nothing else is read (the curves stay empty)
+            raise SceneError(f"curves file '{file}': Tungsten reads .fiber, .hair and .obj curve files", fwhere)
+        try:
+            if lower.endswith(".fiber"):
+                data = curves_io.read_fiber(full, f"curves file '{file}'")
+                radii = data["widths"]
+                if data["ignored"]:
+                    self.diags.add("dropped", f"curves file '{file}': attributes {', '.join(data['ignored'])} are "
+                                   "not read (nor by Tungsten: CurveIO.cpp loadFiber)", fwhere, "note",
+                                   formats=(FORMAT,))
+            elif lower.endswith(".obj"):
+                data = curves_io.read_obj_curves(full, f"curves file '{file}'")
+                radii = data["widths"]
+            else:
+                data = curves_io.read_cyhair(full, f"curves file '{file}'")
+                # CurveIO.cpp loadHair: the node w is the file's thickness as it is
+                radii = np.broadcast_to(np.asarray(data["thickness"], np.float64), (len(data["points"]),)).copy()
+                if data["colors"] is not None or data["transparency"]:
+                    self.diags.add("dropped", f"curves file '{file}': per-point colours/transparency not kept",
+                                   fwhere, formats=(FORMAT,))
+        except SceneError as e:
+            raise SceneError(e.message, e.loc or fwhere) from None
+        points, offsets = data["points"], data["offsets"]
+        counts = np.diff(offsets)
+        if (counts < 3).any():
+            # a quadratic segment needs 3 nodes: Curves.cpp prepareForRender
+            # makes no segment of a shorter curve (it is not drawn)
+            short = counts < 3
+            self.diags.add("dropped", f"curves file '{file}': {int(short.sum())} curve(s) of fewer than 3 nodes "
+                           f"(the first: curve {int(np.argmax(short))}) are not drawn by Tungsten; dropped", fwhere,
+                           formats=(FORMAT,))
+            keep = np.repeat(~short, counts)
+            points = points[keep]
+            if radii is not None:
+                radii = radii[keep]
+            counts = counts[~short]
+            offsets = np.concatenate([[0], np.cumsum(counts)])
+            if not len(counts):
+                raise SceneError(f"curves file '{file}': no curve of 3 nodes or more", fwhere)
+        if "curve_thickness" in p:  # Curves.cpp loadCurves: overrides every node
+            radii = np.full(len(points), self.num(p, "curve_thickness", 0.01))
+        elif radii is None:
+            radii = np.full(len(points), 0.01)
+            self.diags.add("invalid-value", f"curves file '{file}' has no width: 0.01 (Tungsten's curve_thickness "
+                           "default) is used", fwhere, formats=(FORMAT,))
+        if self.flag(p, "curve_taper", False):
+            # loadCurves: w *= 1 - (k - 0.5)/(n - 1) at node k of an n-node curve
+            k = np.arange(len(points)) - np.repeat(offsets[:-1], counts)
+            radii = radii * (1.0 - (k - 0.5) / np.repeat(counts - 1, counts))
+        sub = self.num(p, "subsample", 0.0)
+        if sub > 0:
+            # prepareForRender skips each curve with probability `subsample`
+            # (its own random sequence: the same fraction, other curves, here)
+            keep = np.random.default_rng(0).random(len(counts)) >= sub
+            idx = np.repeat(keep, counts)
+            points, radii, offsets = points[idx], radii[idx], np.concatenate([[0], np.cumsum(counts[keep])])
+            self.diags.add("approximated", f"curves subsample {sub}: {int((~keep).sum())} of {len(keep)} curves "
+                           "dropped at random (not Tungsten's random choice)", self.loc(p, "subsample"),
+                           formats=(FORMAT,))
+        mode = self.string(p, "mode", "half_cylinder")
+        # Curves.cpp intersectionInfo: cylinder and half_cylinder have the
+        # tube's normal; bcsdf_cylinder faces the ray (pbrt's flat); ribbon
+        # twists along random minimum-torsion normals (CurveIO initializeRandomNormals).
+        types = {"half_cylinder": "cylinder", "cylinder": "cylinder", "bcsdf_cylinder": "flat", "ribbon": "flat"}
+        if mode not in types:
+            raise SceneError(f"curves: unknown mode \"{mode}\" (Tungsten has {', '.join(types)})",
+                             self.vloc(p, "mode"))
+        if mode == "ribbon":
+            self.diags.add("approximated", "curves mode ribbon: Tungsten's random ribbon normals are not kept; "
+                           "written as ray-facing flat curves", self.loc(p, "mode"), formats=(FORMAT,))
+        if not bsdf_given:
+            self.diags.add("approximated", "curves without a bsdf: Tungsten renders them with its hair BCSDF "
+                           "(Curves.cpp); the default lambert is used", where, formats=(FORMAT,))
+        return S.Curves(transform=m, points=np.asarray(points, np.float64), basis="bspline", degree=2,
+                        curve_type=types[mode], curve_offsets=np.asarray(offsets, np.int64),
+                        widths=2.0 * np.asarray(radii, np.float64), width0=float(2 * radii[0]),
+                        width1=float(2 * radii[0]))
 
     def _environment(self, p, ptype, m, emission, power, name, where):
         p.take("sample")

@@ -4,8 +4,11 @@ The inverse of read.py, with the same source facts (tunabrain/tungsten
 src/core). Transforms are written as 16 row-major numbers (JsonPtr.cpp
 accepts them for every primitive and the camera), which is exact for any
 matrix; the camera is written as position/look_at/up when that is exact.
-Meshes are written as .wo3 next to the scene. What Tungsten cannot hold gets
-a diagnostic.
+Meshes are written as .wo3 next to the scene, one file per distinct mesh.
+Instances use Tungsten's `instances` primitive where it holds them (rotation
+and translation only, no emission, 256 masters) and are expanded into
+primitives sharing the .wo3 files otherwise (`_Writer.instances`). What
+Tungsten cannot hold gets a diagnostic.
 """
 
 from __future__ import annotations
@@ -13,9 +16,11 @@ from __future__ import annotations
 import json
 import math
 import os
+from dataclasses import replace
 
 import numpy as np
 
+from ...assets import curves as curves_io
 from ...diagnostics import Diagnostics
 from ...output import Output
 from ...scene import lights as L
@@ -50,6 +55,11 @@ class _Writer:
         self.main_name = main_name
         self.asset_dir = os.path.dirname(main_name)
         self.copied: dict[str, str] = {}
+        # one .wo3 per distinct MeshData (api.write's share_meshes makes equal
+        # meshes one object); Tungsten drops reverse_orientation, so the mesh
+        # alone is the key. The mesh is kept in the value so that its id is
+        # not reused by another while the writer runs.
+        self.mesh_files: dict[int, tuple[S.MeshData, str]] = {}
 
     def note(self, code: str, message: str, severity: str = "warning") -> None:
         self.diags.add(code, message, severity=severity, formats=(FORMAT,))
@@ -120,6 +130,21 @@ class _Writer:
             return self.value(t.value, what)
         if isinstance(t, T.ProceduralTexture) and t.source_format == FORMAT:
             return {"type": t.type, **t.params}
+        if isinstance(t, T.ProceduralTexture):
+            from ...passes.procedural import bake_planar, fallback
+            img = bake_planar(t, 256)
+            if img is not None:  # dots, bilerp, uv: baked over the uv square, as for Mitsuba
+                from ...assets.images import write_image
+                rel = self.out.unique(os.path.join(self.asset_dir, "textures", f"{name}-baked.exr"))
+                write_image(self.out.path(rel), img)
+                self.note("approximated", f"{what}: {t.source_format} procedural '{t.type}' baked into {rel} "
+                          "(256x256 over the uv square)")
+                return {"type": "bitmap", "file": os.path.relpath(rel, self.asset_dir or ".").replace(os.sep, "/"),
+                        "gamma_correct": False, "interpolate": True, "clamp": False}
+            fb = fallback(t, FORMAT)
+            if fb is not None and isinstance(fb[0], T.ConstantTexture):  # a solid noise's mean
+                self.note(fb[1], f"{what}: {fb[2]}")
+                return self.value(fb[0].value, what)
         if isinstance(t, T.ScaleTexture) and not isinstance(t.scale, T.TextureRef) \
                 and isinstance(t.tex, T.TextureRef):
             inner = self.texture(t.tex.name, what)
@@ -256,6 +281,8 @@ class _Writer:
                 d.update(type="rough_plastic", ior=_num(m.eta) if isinstance(m.eta, (int, float)) else 1.5,
                          albedo=self.value(m.base_color, what), roughness=alpha, distribution="ggx")
             self.note("approximated", f"{what}: principled written as Tungsten's {d['type']}")
+        elif isinstance(m, M.Hair):
+            self.hair(m, d, what)
         elif isinstance(m, M.Unknown) and m.source_format == FORMAT:
             d["type"] = m.type
             d.update(m.params)
@@ -263,6 +290,37 @@ class _Writer:
             d.update(type="lambert", albedo=0.5)
             self.note("approximated", f"{what}: {type(m).__name__} has no Tungsten bsdf; grey lambert written")
         return d
+
+    def hair(self, m: M.Hair, d: dict, what: str) -> None:
+        """Tungsten `hair` (src/core/bsdfs/HairBcsdf.cpp, d'Eon et al. 2011):
+        sigma_a = melanin_concentration * lerp(eumelanin, pheomelanin,
+        melanin_ratio), the same per-radius coefficients as pbrt; one
+        `roughness` for both directions; the index fixed at 1.55."""
+        from ..hair import TUNGSTEN_ETA, constant_sigma_a, tungsten_azimuthal_matches, tungsten_roughness
+        d["type"] = "hair"
+        d["scale_angle"] = self.scalar(m.alpha, what)
+        if m.sigma_a is None and m.reflectance is None and all(
+                isinstance(x, (int, float)) for x in (m.eumelanin, m.pheomelanin)):
+            total = float(m.eumelanin) + float(m.pheomelanin)
+            d["melanin_concentration"] = _num(total)
+            d["melanin_ratio"] = _num(float(m.pheomelanin) / total) if total else 0.0
+        else:
+            sa = constant_sigma_a(m)
+            if sa is None:
+                self.note("approximated", f"{what}: textured hair absorption written as pbrt's default "
+                          "(eumelanin 1.3)")
+                d.update(melanin_concentration=1.3, melanin_ratio=0.0)
+            else:
+                d["sigma_a"] = self.spectrum(sa, what)
+        bm = m.beta_m if isinstance(m.beta_m, (int, float)) else 0.3
+        if not isinstance(m.beta_m, (int, float)):
+            self.note("approximated", f"{what}: textured beta_m written as 0.3")
+        d["roughness"] = _num(tungsten_roughness(bm))
+        if not tungsten_azimuthal_matches(m):
+            self.note("approximated", f"{what}: Tungsten's azimuthal roughness follows the longitudinal one "
+                      f"(beta_n {m.beta_n} not kept)")
+        if not (isinstance(m.eta, (int, float)) and abs(float(m.eta) - TUNGSTEN_ETA) < 1e-6):
+            self.note("approximated", f"{what}: Tungsten's hair index is fixed at 1.55 (eta {m.eta} not kept)")
 
     def metal(self, eta, k, d: dict, what: str) -> None:
         if isinstance(eta, NamedSpectrum) and eta.name.startswith("metal-") and eta.name.endswith("-eta"):
@@ -340,6 +398,15 @@ class _Writer:
             d["type"] = "mesh"
             d["file"] = self.mesh(s)
             d["smooth"] = s.mesh.normals is not None
+        elif isinstance(s, S.Curves):
+            d["type"] = "curves"
+            d["file"] = self.curves(s, what)
+            # Curves.cpp intersectionInfo: "cylinder" has the tube's normal,
+            # "bcsdf_cylinder" faces the ray as pbrt's flat curves do.
+            d["mode"] = "cylinder" if s.curve_type == "cylinder" else "bcsdf_cylinder"
+            if s.curve_type == "ribbon":
+                self.note("approximated", f"{what}: a ribbon's normals cannot be given to Tungsten; written as "
+                          "ray-facing curves (bcsdf_cylinder)")
         elif isinstance(s, S.UnknownShape) and s.source_format == FORMAT:
             d["type"] = s.type
             d.update(s.params)
@@ -367,12 +434,76 @@ class _Writer:
 
     def mesh(self, s: S.TriangleMesh) -> str:
         from ...assets.wo3 import write_wo3
+        if id(s.mesh) in self.mesh_files:
+            return self.mesh_files[id(s.mesh)][1]
         stem = os.path.splitext(os.path.basename(s.mesh.source_file or s.name or "mesh"))[0] or "mesh"
         rel = self.out.unique(os.path.join(self.asset_dir, "meshes", stem + ".wo3"))
         mesh = s.mesh
         if mesh.tangents is not None:
             self.note("dropped", f"mesh '{stem}': tangents dropped", "note")
         write_wo3(self.out.path(rel), mesh.positions, mesh.indices, mesh.normals, mesh.uvs)
+        self.mesh_files[id(mesh)] = (mesh, os.path.relpath(rel, self.asset_dir or ".").replace(os.sep, "/"))
+        return self.mesh_files[id(mesh)][1]
+
+    def instances(self, bsdf_name: dict) -> list[dict]:
+        """The scene's instances. Tungsten has an `instances` primitive
+        (src/core/primitives/Instance.cpp): a list of master primitives, and
+        per instance a uint8 master `id` and a `transform` of which only the
+        translation and rotation are kept (extractTranslationVec, a quaternion
+        of extractRotation); masters never emit (powerToRadianceFactor is 0).
+        Each shape of a group becomes one master, each canonical instance one
+        Tungsten instance per shape. Instances with scale, shear or mirror,
+        emissive shapes and masters past 256 are expanded into primitives that
+        share the masters' .wo3 files."""
+        sc = self.scene
+        masters: list[dict] = []
+        master_of: dict[tuple[str, int], int | None] = {}
+        placed: list[dict] = []
+        expanded: list[dict] = []
+        for inst in sc.instances:
+            group = sc.groups.get(inst.group)
+            if group is None:
+                self.note("undefined-reference", f"instance of undefined group '{inst.group}' dropped")
+                continue
+            if inst.transform_end is not None:
+                self.note("dropped", f"instance of '{inst.group}': motion blur dropped")
+            rigid = _is_rigid(inst.transform)
+            for i, shape in enumerate(group.shapes):
+                key = (inst.group, i)
+                if rigid and shape.emission is None and (key in master_of or len(masters) < 256):
+                    if key not in master_of:
+                        p = self.primitive(shape, bsdf_name)
+                        master_of[key] = None if p is None else len(masters)
+                        if p is not None:
+                            masters.append(p)
+                    if master_of[key] is not None:
+                        placed.append({"id": master_of[key], "transform": _matrix(inst.transform)})
+                    continue
+                world = replace(shape, transform=np.asarray(inst.transform) @ np.asarray(shape.transform))
+                p = self.primitive(world, bsdf_name)
+                if p is not None:
+                    expanded.append(p)
+        if expanded:
+            self.note("approximated", f"{len(expanded)} instanced shape(s) written as separate primitives "
+                      "sharing their mesh files (Tungsten instances keep only rotation and translation, "
+                      "do not emit, and take at most 256 masters)", "note")
+        out = expanded
+        if placed:
+            out = [{"type": "instances", "masters": masters, "instances": placed}] + expanded
+        return out
+
+    def curves(self, s: S.Curves, what: str) -> str:
+        """A .fiber file of uniform quadratic b-splines whose node widths are
+        radii (Tungsten src/core/io/CurveIO.cpp saveFiber, Curves.cpp)."""
+        offsets = curves_io.offsets_of(s.points, s.curve_offsets)
+        pts, widths, offsets, exact = curves_io.to_quadratic_bspline(
+            s.points, curves_io.point_widths(s), offsets, s.basis, s.degree)
+        if not exact:
+            self.note("approximated", f"{what}: {s.basis} curves of degree {s.degree} written as Tungsten's "
+                      "quadratic b-splines through 8 points per segment")
+        stem = os.path.splitext(os.path.basename(s.name or "curves"))[0] or "curves"
+        rel = self.out.unique(os.path.join(self.asset_dir, "curves", stem + ".fiber"))
+        curves_io.write_fiber(self.out.path(rel), pts, 0.5 * widths, offsets)
         return os.path.relpath(rel, self.asset_dir or ".").replace(os.sep, "/")
 
     def light(self, light: L.Light) -> dict | None:
@@ -460,6 +591,8 @@ class _Writer:
         if tm is not None:
             d["tonemap"] = tm
         d["resolution"] = [o.film.width, o.film.height]
+        if o.film.kind not in ("rgb", "hdr", "ldr"):
+            self.note("approximated", f"a '{o.film.kind}' film is written as an RGB image")
         f = o.filter
         # ReconstructionFilter.hpp: fixed widths and parameters per type
         if f.kind == "mitchell":
@@ -570,9 +703,7 @@ class _Writer:
             p = self.primitive(s, bsdf_name)
             if p is not None:
                 prims.append(p)
-        if sc.groups or sc.instances:
-            self.note("dropped", f"{len(sc.instances)} instance(s) of {len(sc.groups)} group(s) dropped "
-                      "(instancing is not written yet)")
+        prims += self.instances(bsdf_name)
         for light in sc.lights:
             p = self.light(light)
             if p is not None:
@@ -583,6 +714,14 @@ class _Writer:
         doc["renderer"] = self.renderer()
         self.out.write_text(self.main_name, json.dumps(doc, indent=4) + "\n")
         return self.main_name
+
+
+def _is_rigid(m) -> bool:
+    """A rotation and translation only (what Tungsten's instances keep)."""
+    m = np.asarray(m, dtype=np.float64)
+    r = m[:3, :3]
+    return (np.allclose(m[3], [0, 0, 0, 1]) and np.allclose(r.T @ r, np.eye(3), atol=1e-6)
+            and np.linalg.det(r) > 0)
 
 
 def write(scene: Scene, out: Output, diagnostics: Diagnostics, main_name: str = "scene.json") -> str:
