@@ -148,3 +148,49 @@ def test_emitting_instanced_shape_is_expanded(tmp_path):
     spheres = [p for p in doc["primitives"] if p["type"] == "sphere"]
     assert len(spheres) == 2 and all(p.get("emission") == 2.0 for p in spheres)
     assert sorted(_matrix(p["transform"])[0, 3] for p in spheres) == [-3.0, 3.0]
+
+
+def test_tungsten_instances_read_back_where_pbrt_put_them(tmp_path):
+    """The reader places Tungsten's `instances` as Instance.cpp does (the
+    master's rotation and translation, then the primitive's transform), so
+    pbrt -> Tungsten -> model keeps each instanced triangle in world space."""
+    text = "\n".join([f'ObjectBegin "tri" {TRIANGLE} ObjectEnd',
+                      'AttributeBegin Translate 2 0 0 Rotate 90 0 0 1 ObjectInstance "tri" AttributeEnd',
+                      'AttributeBegin Translate -2 1 0 Rotate 30 1 0 0 ObjectInstance "tri" AttributeEnd'])
+    doc, folder = _write(tmp_path, text)
+    source = api.read(str(tmp_path / "src" / "scene.pbrt"))
+    back = api.read(str(folder / "scene.json"))
+    assert not [d for d in back.diagnostics if d.code == "unused-parameter"]
+    assert len(back.instances) == 2 and len(back.groups) == 1
+
+    def world_triangles(scene):
+        out = []
+        for inst in scene.instances:
+            (shape,) = scene.groups[inst.group].shapes
+            m = np.asarray(inst.transform) @ np.asarray(shape.transform)
+            out.append(_apply(m, np.asarray(shape.mesh.positions, dtype=np.float64)))
+        return out
+    for got, want in zip(world_triangles(back), world_triangles(source)):
+        assert np.allclose(got, want, atol=1e-5)
+
+
+def test_per_triangle_bsdfs_split_the_mesh(tmp_path):
+    """TriangleMesh.cpp: triangle t takes bsdf[clamp(material, 0, n - 1)]:
+    a mesh with a bsdf list becomes one mesh per bsdf used."""
+    from sceneport.assets.wo3 import write_wo3
+    from test_tungsten import minimal, write_scene
+    pts = np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0], [2, 0, 0], [2, 1, 0]], float)
+    tris = np.array([[0, 1, 2], [0, 2, 3], [1, 4, 5], [1, 5, 2]])
+    tmp_path.mkdir(exist_ok=True)
+    write_wo3(str(tmp_path / "m.wo3"), pts, tris, face_ids=np.array([0, 1, 1, 7]))
+    doc = minimal(bsdfs=[{"name": "red", "type": "lambert", "albedo": [1, 0, 0]},
+                         {"name": "blue", "type": "lambert", "albedo": [0, 0, 1]}],
+                  primitives=[{"type": "mesh", "file": "m.wo3", "bsdf": ["red", "blue"], "name": "panel"}])
+    scene = api.read(str(write_scene(tmp_path, doc)))
+    parts = {s.material: s for s in scene.shapes}
+    assert sorted(parts) == ["blue", "red"]
+    red, blue = parts["red"].mesh, parts["blue"].mesh
+    assert len(red.indices) == 1 and len(blue.indices) == 3  # index 7 is clamped to the last bsdf
+    world = lambda m: {tuple(map(tuple, np.asarray(m.positions)[t])) for t in np.asarray(m.indices)}  # noqa: E731
+    assert world(red) == {tuple(map(tuple, pts[t])) for t in tris[:1]}
+    assert world(blue) == {tuple(map(tuple, pts[t])) for t in tris[1:]}

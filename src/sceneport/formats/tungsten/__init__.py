@@ -18,10 +18,10 @@ STATUS = {
              "rough_dielectric, thinsheet, mirror, mixed, transparency, null, forward, diffuse_transmission; "
              "others kept as unknown",
     "primitives": "mesh (.wo3, .obj), quad, disk, sphere, cube, cylinder, point, infinite_sphere, skydome, "
-                  "curves (.fiber, .hair, .obj)",
+                  "curves (.fiber, .hair, .obj), instances (inline; binary instance files not read)",
     "textures": "bitmap, checker, constant; disk, blade, ies kept by name",
     "media": "homogeneous; others kept as unknown",
-    "not yet": "per-triangle bsdf lists, instances",
+    "not yet": "per-triangle bsdf lists, binary instance files, voxel media",
 }
 
 

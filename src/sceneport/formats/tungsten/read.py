@@ -7,6 +7,7 @@ the file. Every key the lowering does not look at is reported as
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import os
 
@@ -432,18 +433,23 @@ class _Reader:
             self.scene.lights.append(light)
             return
 
+        if ptype == "instances":
+            self._instances(p, m, name, where)
+            return
+
         shape: S.Shape
+        per_triangle: list[str | None] = []
         if ptype == "mesh" and isinstance(p.get("bsdf"), list):
             # TriangleMesh.cpp: one bsdf per material index of the triangles
             names = p.take("bsdf")
             if not names:
                 raise SceneError("empty bsdf list", self.vloc(p, "bsdf"))
-            holder = JObject(p.value_pos["bsdf"])
-            holder["bsdf"], holder.value_pos["bsdf"] = names[0], p.value_pos["bsdf"]
-            material = self.bsdf_ref(holder, "bsdf")
-            if len(names) > 1:
-                self.diags.add("approximated", f"per-triangle bsdfs: the first of {len(names)} is used for the "
-                               "whole mesh (not split yet)", self.vloc(p, "bsdf"), formats=(FORMAT,))
+            per_triangle = []
+            for bsdf in names:
+                holder = JObject(p.value_pos["bsdf"])
+                holder["bsdf"], holder.value_pos["bsdf"] = bsdf, p.value_pos["bsdf"]
+                per_triangle.append(self.bsdf_ref(holder, "bsdf"))
+            material = per_triangle[0]
         else:
             material = self.bsdf_ref(p, "bsdf")
         if material is None:
@@ -505,7 +511,79 @@ class _Reader:
             shape.emission = L.AreaEmission(radiance=self._scaled(power, 1 / (math.pi * area), p, "power"))
         elif emission is not None:
             shape.emission = L.AreaEmission(radiance=emission)
+        if len(per_triangle) > 1:
+            self.scene.shapes.extend(self._split_by_bsdf(shape, per_triangle, p))
+            return
         self.scene.shapes.append(shape)
+
+    def _split_by_bsdf(self, shape: S.TriangleMesh, materials: list, p: JObject) -> list[S.Shape]:
+        """TriangleMesh.cpp: triangle t takes bsdf[clamp(t.material, 0, n - 1)];
+        one mesh per bsdf used, each with the vertices it uses."""
+        ids = self.last_face_ids
+        if ids is None:
+            self.diags.add("approximated", f"per-triangle bsdfs of a mesh without material indices: the first "
+                           f"of {len(materials)} is used", self.vloc(p, "bsdf"), formats=(FORMAT,))
+            return [shape]
+        ids = np.clip(np.asarray(ids, dtype=np.int64), 0, len(materials) - 1)
+        mesh = shape.mesh
+        idx = np.asarray(mesh.indices).reshape(-1, 3)
+        parts = []
+        for k in np.unique(ids):
+            used, local = np.unique(idx[ids == k].ravel(), return_inverse=True)
+            arrays = {"positions": np.asarray(mesh.positions)[used], "indices": local.reshape(-1, 3)}
+            for key in ("normals", "uvs", "tangents"):
+                v = getattr(mesh, key)
+                if v is not None:
+                    arrays[key] = np.asarray(v)[used]
+            name = f"{shape.name}-{int(k)}" if shape.name else ""
+            parts.append(dataclasses.replace(shape, mesh=S.MeshData(**arrays), material=materials[k], name=name))
+        return parts
+
+    def _instances(self, p: JObject, m: np.ndarray, name: str, where) -> None:
+        """Instance.cpp: `masters` (primitives) placed by `instances`, each a
+        master `id` and a `transform` of which only the translation and the
+        rotation count; the primitive's own transform then moves the
+        positions (all of it) and turns the rotations (prepareForRender)."""
+        def rotation(t: np.ndarray) -> np.ndarray:
+            r = np.asarray(t, dtype=np.float64)[:3, :3].copy()
+            for c in range(3):
+                r[:, c] /= np.linalg.norm(r[:, c]) or 1.0
+            return r
+
+        groups = []
+        for k, master in enumerate(p.take("masters") or []):
+            if not isinstance(master, JObject):
+                raise SceneError("an instances master must be a primitive object", where)
+            kept, self.scene.shapes = self.scene.shapes, []
+            self.primitive(master)
+            shapes, self.scene.shapes = self.scene.shapes, kept
+            gname = f"{name or 'instances'}-master-{k}"
+            self.scene.groups[gname] = S.ObjectGroup(gname, shapes)
+            groups.append(gname)
+        placed = p.take("instances")
+        for key in ("instancesA", "instancesB", "ratio"):
+            if key in p:
+                p.take(key)
+                placed = placed if placed is not None else "file"
+                self.diags.add("unsupported", f"instances: '{key}' (instances from a binary file) is not read",
+                               self.loc(p, key), formats=(FORMAT,))
+        if isinstance(placed, str) or placed is None:
+            if isinstance(placed, str) and placed != "file":
+                self.diags.add("unsupported", "instances: a binary instance file is not read",
+                               self.vloc(p, "instances"), formats=(FORMAT,))
+            return
+        turn = rotation(m)
+        for inst in placed:
+            if not isinstance(inst, JObject):
+                raise SceneError("an instance must be an object with \"id\" and \"transform\"", where)
+            index = inst.take("id", 0)
+            if not isinstance(index, int) or not 0 <= index < len(groups):
+                raise SceneError(f"instance id {index!r}: there are {len(groups)} masters", self.vloc(inst, "id"))
+            t = self.transform(inst)
+            world = np.eye(4)
+            world[:3, :3] = turn @ rotation(t)
+            world[:3, 3] = (m @ np.append(t[:3, 3], 1.0))[:3]
+            self.scene.instances.append(S.Instance(groups[index], world))
 
     def _scaled(self, value, factor: float, p: JObject, key: str):
         if isinstance(value, RGB):
@@ -575,8 +653,8 @@ class _Reader:
             if smooth and recompute:
                 self.diags.add("approximated", "recompute_normals: the renderer's own vertex normals "
                                "are used instead", self.loc(p, "recompute_normals"), formats=(FORMAT,))
-        if fmt == "wo3":
-            arrays.pop("face_ids", None)
+        # material indices choose among a bsdf list (_split_by_bsdf), then go
+        self.last_face_ids = arrays.pop("face_ids", None) if fmt == "wo3" else None
         mesh = S.MeshData(**{k: arrays.get(k) for k in S.MeshData._FIELDS},
                           source_file=file, source_format=fmt)
         n = len(mesh.positions)
