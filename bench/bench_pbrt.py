@@ -1,7 +1,20 @@
 """Benchmark: read and write a pbrt file with a one-million-triangle inline
-mesh, and a typical small scene (API and command line). Prints MB/s and s.
+mesh, a typical small scene (API and command line), and generated
+statement-heavy files (many small directives, as pbrt-v4-scenes "hair",
+"landscape", "bistro" are). Prints MB/s, statements/s and s.
 
-    python bench/bench_pbrt.py [--triangles N]
+    python bench/bench_pbrt.py [--triangles N] [--statements N] [--only statements|mesh]
+
+pbrt-v4's own parser (`pbrt --upgrade`/`--format`) is not measured: no pbrt-v4
+binary is installed here; cmake and g++ are, but a build of pbrt-v4 and its
+git submodules on two shared cores did not fit the session, so it was not
+attempted.
+
+Not reached yet: the target of 15 MB/s read on the statement-heavy files.
+Measured (2 shared cores, load ~2): 3.5 MB/s on each, from 1.4-2.0 MB/s; the
+time left is CPython's per-statement cost (a few pattern matches, one small
+numpy array per numeric parameter, one Directive/Param object each) and the
+per-shape lowering in read.py.
 """
 
 from __future__ import annotations
@@ -48,11 +61,86 @@ def make_mesh_file(path: str, triangles: int) -> None:
         f.write(" ]\n")
 
 
+_HEADER = 'LookAt 0 0 -5  0 0 0  0 1 0\nCamera "perspective" "float fov" [ 45 ]\nWorldBegin\n'
+
+
+def make_curves_file(path: str, count: int) -> int:
+    """`count` `Shape "curve"` statements (a hair file); returns the number of
+    directives."""
+    rng = np.random.default_rng(1)
+    pts = rng.random((count, 12)) * 2 - 1
+    with open(path, "w") as f:
+        f.write(_HEADER + 'Material "diffuse"\n')
+        for row in pts.tolist():
+            f.write('Shape "curve" "point3 P" [ ' + " ".join("%.5f" % x for x in row)
+                    + ' ] "string type" [ "cylinder" ] "float width0" [ 0.01 ] "float width1" [ 0.005 ]\n')
+    return 4 + count
+
+
+def make_instances_file(path: str, count: int) -> int:
+    """One object and `count` `AttributeBegin Transform [16] ObjectInstance
+    AttributeEnd` blocks (pbrt-v4-scenes "landscape")."""
+    rng = np.random.default_rng(2)
+    offsets = rng.random((count, 3)) * 100
+    with open(path, "w") as f:
+        f.write(_HEADER + 'ObjectBegin "x"\nShape "sphere" "float radius" 0.5\nObjectEnd\n')
+        for x, y, z in offsets.tolist():
+            f.write("AttributeBegin\n  Transform [ 0.8 0 0 0  0 0.8 0 0  0 0 0.8 0  %.6f %.6f %.6f 1 ]\n"
+                    '  ObjectInstance "x"\nAttributeEnd\n' % (x, y, z))
+    return 6 + 4 * count
+
+
+def make_materials_file(path: str, count: int) -> int:
+    """`count` named materials, each used by one small mesh in its own
+    attribute block (pbrt-v4-scenes "bistro", "zero-day")."""
+    rng = np.random.default_rng(3)
+    colours = rng.random((count, 3))
+    with open(path, "w") as f:
+        f.write(_HEADER)
+        for i, (r, g, b) in enumerate(colours.tolist()):
+            f.write(f'MakeNamedMaterial "m{i}" "string type" [ "coateddiffuse" ] '
+                    f'"rgb reflectance" [ {r:.4f} {g:.4f} {b:.4f} ] "float roughness" [ 0.1 ]\n')
+        for i in range(count):
+            x = float(i % 100)
+            f.write(f'AttributeBegin\n  NamedMaterial "m{i}"\n  Shape "trianglemesh" "integer indices" [ 0 1 2 0 2 3 ]\n'
+                    f'    "point3 P" [ {x} 0 0  {x + 1} 0 0  {x + 1} 1 0  {x} 1 0 ]\n'
+                    '    "point2 uv" [ 0 0 1 0 1 1 0 1 ]\nAttributeEnd\n')
+    return 3 + 5 * count
+
+
+def bench_statements(tmp: str, statements: int) -> None:
+    from sceneport.formats.pbrt.parser import Parser
+    from sceneport.formats.pbrt.scene_api import paused_gc
+
+    def parse(path):
+        with paused_gc():  # as read() parses
+            return list(Parser(path).directives())
+
+    cases = [("curves", make_curves_file, statements), ("instances", make_instances_file, statements),
+             ("named materials", make_materials_file, statements // 5)]
+    print("statement-heavy files (parser alone, and read = parse + model):")
+    for label, make, count in cases:
+        path = os.path.join(tmp, label.replace(" ", "_") + ".pbrt")
+        n_directives = make(path, count)
+        mb = os.path.getsize(path) / 1e6
+        t_parse = best_of(lambda: parse(path), 2)
+        t_read = best_of(lambda: sceneport.read(path), 2)
+        print(f"  {label:16s} {count:7d} blocks, {n_directives:7d} directives, {mb:5.1f} MB")
+        print(f"    parse {t_parse:7.3f} s  {mb / t_parse:6.1f} MB/s  {n_directives / t_parse:9.0f} directives/s")
+        print(f"    read  {t_read:7.3f} s  {mb / t_read:6.1f} MB/s  {n_directives / t_read:9.0f} directives/s")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--triangles", type=int, default=1_000_000)
+    ap.add_argument("--statements", type=int, default=100_000)
+    ap.add_argument("--only", choices=("statements", "mesh"))
     args = ap.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
+        if args.only != "mesh":
+            bench_statements(tmp, args.statements)
+        if args.only == "statements":
+            return
         big = os.path.join(tmp, "big.pbrt")
         make_mesh_file(big, args.triangles)
         mb = os.path.getsize(big) / 1e6

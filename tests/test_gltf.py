@@ -177,7 +177,7 @@ def test_extensions_lights_and_emission(tmp_path):
                          "KHR_materials_transmission": {"transmissionFactor": 0.75}}
     doc["extensions"]["KHR_lights_punctual"]["lights"] += [
         {"type": "spot", "intensity": 2.0, "spot": {"innerConeAngle": 0.1, "outerConeAngle": 0.5}},
-        {"type": "directional", "intensity": 3.0, "color": [1.0, 0.9, 0.8]}]
+        {"type": "directional", "intensity": 3.0 * 683, "color": [1.0, 0.9, 0.8]}]
     # the spot and the sun hang from a node turned a quarter about +x: its -z points to world +y
     q = math.sin(math.pi / 4)
     doc["nodes"].append({"rotation": [q, 0, 0, q], "extensions": {"KHR_lights_punctual": {"light": 1}}})
@@ -189,7 +189,10 @@ def test_extensions_lights_and_emission(tmp_path):
     m = scene.materials["Red"]
     assert m.eta == 1.33 and m.spec_trans == 0.75
     point, spot, sun = scene.lights
-    assert point.intensity.as_tuple() == pytest.approx((4, 4, 4)) and np.allclose(point.transform[:3, 3], [0, 0, 2])
+    # Blender's exporter writes lux = W/m^2 * 683 and candela = W/sr * 683
+    # (io_scene_gltf2 exp/lights.py, "Standard" mode): back to W/sr, W/m^2
+    assert point.intensity.as_tuple() == pytest.approx((4 / 683,) * 3) \
+        and np.allclose(point.transform[:3, 3], [0, 0, 2])
     assert math.isclose(spot.cone_angle, math.degrees(0.5)) and math.isclose(spot.cone_delta, math.degrees(0.4))
     # canonical spot and distant lights point down light-space +z
     assert np.allclose(spot.transform[:3, :3] @ [0, 0, 1], [0, 1, 0], atol=1e-12)

@@ -92,6 +92,8 @@ def headlit(scene, cam_pos):
     pixel is lit, the background black."""
     for name in list(scene.materials):
         scene.materials[name] = M.Diffuse(name=name, reflectance=0.8)
+    for shape in scene.shapes:  # unlit materials emit: only the headlight lights the meshes
+        shape.emission = None
     t = np.eye(4)
     t[:3, 3] = cam_pos
     scene.lights = [L.PointLight(name="headlight", transform=t, intensity=float(np.sum(cam_pos ** 2)))]

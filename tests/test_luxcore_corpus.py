@@ -46,6 +46,8 @@ def test_corpus_scene_converted_to_luxcore_renders(row, tmp_path):
     scene = sceneport.read(entry_path(row), defines=DEFINES.get(row["path"]))
     image, run = render_luxcore(scene, tmp_path / "lux", WIDTH, SPP)
     assert run.warnings() == [], run.warnings()
-    assert image.shape[1] == WIDTH and np.all(np.isfinite(image)) and image.min() >= 0
+    # -1e-6: LuxCore's fresnelcolor of a channel exactly 0 or 1 (26path's
+    # shinymetal Kr 1 1 0) leaves float noise of -3e-10 (measured)
+    assert image.shape[1] == WIDTH and np.all(np.isfinite(image)) and image.min() >= -1e-6
     if row["path"] not in BLACK:
         assert image.mean() > 0, "black render"

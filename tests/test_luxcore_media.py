@@ -175,7 +175,9 @@ def test_luxcore_phase_function_is_schlicks_with_the_sign_of_g(g, cos, tmp_path)
              'AreaLightSource "diffuse" "rgb L" [2000 2000 2000] Shape "trianglemesh" '
              '"point3 P" [-0.2 -0.2 0  -0.2 0.2 0  0.2 0.2 0  0.2 -0.2 0] "integer indices" [0 1 2 0 2 3] AttributeEnd')
     text = _medium_scene(0.0, 0.05, g, light, camera="0 -4 0.6  0 0 0.6", floor=False)
-    images, diags = _render(text, tmp_path, 64, ("luxcore", "mitsuba-3"))
+    # 256 spp: at 64 the ratio for g 0.7, cos 0.5 moves by 5% with the
+    # sampler (0.915 and 0.961 measured), at 256 it is 0.904
+    images, diags = _render(text, tmp_path, 256, ("luxcore", "mitsuba-3"))
     ratio = images["luxcore"].mean() / images["mitsuba-3"].mean()
     expected = _schlick(g, cos) / _hg(g, cos)
     print(f"LuxCore / Mitsuba {ratio:.3f}, Schlick / Henyey-Greenstein {expected:.3f}")

@@ -22,7 +22,7 @@ OUTPUT_PARAMETERS = {
 }
 # Unused for a reason of LuxRender's own: sunsky takes no "L" (lights/sun.cpp,
 # sky.cpp); plastic (= glossy, materials/glossy.cpp) has no "roughness".
-SCENE_UNUSED = {("uvmaptest", "L"), ("fullcornell-path", "roughness")}
+SCENE_UNUSED = {("uvmaptest", "L"), ("fullcornell-path", "roughness"), ("26path", "roughness")}  # shinymetal reads u/vroughness only
 
 
 @pytest.mark.parametrize("row", corpus_params("luxrender-v1"))

@@ -52,11 +52,13 @@ def test_material_defaults(tmp_path):
                        'MakeNamedMaterial "i" "string type" ["glossy"] "float index" [1.5]\n')
     m, g, rg, al, i = (s.materials[k] for k in ("m", "g", "rg", "al", "i"))
     assert m.reflectance == RGB(0.9, 0.9, 0.9)
-    assert (g.diffuse, g.specular) == (RGB(1, 1, 1), RGB(1, 1, 1))
+    from sceneport.formats.luxcore.semantics import ks_from_coat
+    ks = ks_from_coat(g.eta, g.specular)  # Ks 1, kept exactly through eta and the specular ratio
+    assert g.diffuse == RGB(1, 1, 1) and (ks.r, ks.g, ks.b) == pytest.approx((1, 1, 1))
     assert (g.roughness.alpha_u, g.roughness.alpha_v) == (0.1, 0.1)  # u = alpha (FORMAT-FACTS)
     assert (rg.roughness.alpha_u, rg.eta) == (0.001, 1.5)
     assert (al.eta, al.k) == (NamedSpectrum("metal-Al-eta"), NamedSpectrum("metal-Al-k"))
-    assert i.specular == pytest.approx(0.04) and i.eta == 1.5  # index replaces Ks by Fresnel
+    assert i.specular == 1.0 and i.eta == 1.5  # index replaces Ks by its Fresnel reflectance
 
 
 def test_mix_amount_weights_the_second_material(tmp_path):
@@ -171,8 +173,14 @@ def test_physical_coat_is_written_as_an_index(tmp_path):
     out = api.convert(str(tmp_path / "c.pbrt"), tmp_path / "out", "luxrender").main_file
     text = Path(out).read_text()
     assert '"float index" [1.5]' in text and '"color Ks"' not in text
-    m = next(iter(api.read(out).materials.values()))
-    assert m.specular == pytest.approx(0.04) and m.diffuse == RGB(0.2, 0.4, 0.6)
+    back = api.read(out)
+    m = next(iter(back.materials.values()))
+    assert m.specular == 1.0 and m.eta == pytest.approx(1.5)  # a physical coat of index 1.5
+    # glossy's Kd is the one that gives pbrt-v4's albedo (passes/coated.py),
+    # so going on to pbrt-v4 gives back the source's reflectance
+    v4 = api.read(api.write(back, tmp_path / "v4", "pbrt-v4").main_file)
+    r = next(iter(v4.materials.values())).diffuse
+    assert (r.r, r.g, r.b) == pytest.approx((0.2, 0.4, 0.6), abs=2e-3)
 
 
 def test_colour_texture_used_as_bump_is_written_as_float(tmp_path):

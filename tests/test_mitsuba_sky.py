@@ -132,16 +132,20 @@ def test_two_constant_environments_are_summed(tmp_path):
     assert not [d for d in out.diagnostics if d.code == "dropped" and "environment" in d.message]
 
 
-def test_an_environment_map_beside_a_sky_is_dropped_and_reported(tmp_path):
+def test_an_environment_map_beside_a_sky_is_summed_with_it(tmp_path):
+    """Mitsuba 3 takes one environment emitter: the sky is baked and added
+    to the map (formats/mitsuba/envsum.py), nothing is dropped."""
     src = xml3(tmp_path, "")
     scene = sceneport.read(src)
     scene.lights = [L.EnvironmentLight(name="studio", image=np.full((8, 16, 3), 0.25, np.float32)),
                     L.SkyLight(direction=SUN, turbidity=3.0, albedo=0.0)]
     out = sceneport.write(scene, tmp_path / "out", "mitsuba-3")
     _, env = environment(out.main_file)
-    assert kind(env) == "SunskyEmitter"
-    dropped = [d.message for d in out.diagnostics if d.code == "dropped"]
-    assert any("'studio'" in m and "one environment emitter" in m for m in dropped), dropped
+    assert kind(env) == "EnvironmentMapEmitter"
+    assert not [d for d in out.diagnostics if d.code == "dropped" and "studio" in d.message]
+    # below the horizon the sky is black (albedo 0): the studio's 0.25 alone there
+    down = radiance(env, np.array([[0.0, 0.0, -1.0]]))[0]
+    assert np.allclose(down, 0.25, atol=0.02), down
 
 
 # ------------------------------------------------------------ Mitsuba 0.6

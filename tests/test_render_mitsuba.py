@@ -82,11 +82,6 @@ REFERENCED = [r for r in corpus_params("pbrt-v4")
 
 # Measured at 64 px / 16 spp (ref downsampled 2x), mean abs diff / noise floor and mean ratio.
 V4_GAPS = {
-    "pbrt-v4-scenes/killeroo-simple": "2.3x noise (in [0, 1]), mean 1.015x, also with pbrt's subdivision "
-                                      "(2.32x with the control mesh before): floor and wall within 1%, the "
-                                      "killeroos 7-11% brighter (pbrt-v4's layered coateddiffuse written as "
-                                      "roughplastic; the same without vertex normals), and the light sphere's "
-                                      "outline (half the difference)",
     "pbrt-v4-scenes/caustic-glass": "6.6x noise (in [0, 1]), mean 0.95x: caustics through the glass at 16 spp "
                                     "(pbrt-v4 used bdpt, Mitsuba 3 has only path), pbrt-v4's layered "
                                     "coateddiffuse floor written as roughplastic, smoothstep spot falloff "
@@ -139,12 +134,22 @@ def _as_8bit(img: np.ndarray) -> np.ndarray:
 
 
 V3_GAPS = {
-    "pbrt-v3-scenes/anim-bluespheres": "4.7x noise, mean 0.83x: motion blur is dropped (two moving spheres; "
-                                       "with the motion removed from both renders 2.3x, mean 0.90x) and "
-                                       "pbrt-v3 'uber' is written as diffuse",
-    "pbrt-v3-scenes/spotfog": "2.6x noise, Mitsuba 2.7x brighter than rs_pbrt's volpath (1.7x than its "
-                              "bdpt): the fog's in-scattering of the spot beam; without the medium both "
-                              "agree in shape. Not yet cross-checked with a third renderer",
+    # tests/test_render_gaps.py has the measurements behind these two.
+    "pbrt-v3-scenes/anim-bluespheres": "4.7x noise, mean 0.83x: rs_pbrt is no reference here, its two "
+                                       "moving spheres are invisible to camera rays (rs_pbrt-notes.md); "
+                                       "Mitsuba writes them at mid-shutter (they spin about their centres: "
+                                       "2.29x vs 2.26x at the start). With the motion removed from the "
+                                       "rs_pbrt render: 2.3x, mean 0.90x, all on the three plastic spheres "
+                                       "(1.2-1.5x brighter in rs_pbrt: pbrt-v3 plastic as roughplastic); "
+                                       "the mirrored sky agrees within 1%. The 'uber' is never used (the "
+                                       "next Material 'mirror' replaces it)",
+    "pbrt-v3-scenes/spotfog": "2.5x noise, Mitsuba 2.7x brighter than rs_pbrt's volpath, which starts "
+                              "camera rays in vacuum (test_rs_pbrt_attenuates_camera_rays_in_the_camera_"
+                              "medium: 2.76x, no attenuation), so its beam is missing. No renderer here is "
+                              "a reference yet: LuxCore shows no beam either until the scn gets "
+                              "scene.world.volume.default (then clamped mean 0.23 vs Mitsuba 0.39, rs_pbrt "
+                              "bdpt 0.24); Mitsuba's linear spot ramp makes it 1.46x brighter than "
+                              "rs_pbrt/LuxCore even without the medium",
 }
 
 

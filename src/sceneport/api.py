@@ -110,8 +110,8 @@ def write(scene: Scene, outdir: str, format: str, *, force: bool = False, name: 
     try:
         # The passes are imported only for scenes that need them (start-up time).
         from .scene.shapes import SubdivisionSurface
-        if fmt.name != "luxcore" and any(getattr(x, "source_format", None) == "luxcore"
-                                         for x in (*scene.materials.values(), *scene.lights)):
+        if any(getattr(x, "source_format", None) in ("luxcore", "luxrender")
+               for x in (*scene.materials.values(), *scene.lights)):
             from .passes.foreign_materials import approximate_foreign  # LuxCore-only materials for other targets
             scene = approximate_foreign(scene, fmt.name, diags)
         if any(isinstance(s, SubdivisionSurface) for s in scene.all_shapes()):

@@ -8,6 +8,13 @@ canonical material (light), computed here and nowhere else, with an
 `approximated` diagnostic that names what differs. Parameter names and
 defaults are those of LuxCore src/slg/scene/parsematerials.cpp and
 parselights.cpp.
+
+LuxRender v1's versions of the same five (and its `shinymetal`, `scatter`
+and `layered`) are kept by the .lxs reader in LuxRender's vocabulary. The
+five are translated to LuxCore's parameters (formats/luxrender/
+luxcore_materials.py, exact) and approximated by the same code; LuxCore and
+LuxRender output keep the shared five (each writer translates them), so only
+the other targets get approximations.
 """
 
 from __future__ import annotations
@@ -26,6 +33,10 @@ from ..scene.textures import TextureRef
 
 SOURCE = "luxcore"
 MATERIALS = ("glossycoating", "glossytranslucent", "carpaint", "cloth", "velvet")
+LUXRENDER = "luxrender"
+# lux materials/shinymetal.cpp, scattermaterial.cpp, layeredmaterial.cpp:
+# LuxRender's own, approximated for every other target (LuxCore included).
+LUXRENDER_ONLY = ("shinymetal", "scatter", "layered")
 
 # slg/materials/carpaint.cpp CarPaintMaterial::data (Günther et al. 2005 fits):
 # kd, ks1, ks2, ks3 (RGB), r1, r2, r3 (Schlick F0 of each lobe), m1, m2, m3
@@ -60,11 +71,9 @@ def approximate_foreign(scene: Scene, target: str, diagnostics: Diagnostics) -> 
     is not changed) with LuxCore-only materials and laser lights replaced by
     canonical approximations. Materials the approximations add (the parts
     of a carpaint mix) are named ``<name>.<part>``."""
-    if target == SOURCE:
-        return scene
-    todo = [n for n, m in scene.materials.items() if _foreign(m)]
+    todo = [n for n, m in scene.materials.items() if _foreign(m, target)]
     lasers = [light for light in scene.lights if isinstance(light, L.UnknownLight)
-              and light.source_format == SOURCE and light.type == "laser"]
+              and light.source_format == SOURCE and light.type == "laser" and target != SOURCE]
     if not todo and not lasers:
         return scene
     out = copy.copy(scene)
@@ -76,17 +85,42 @@ def approximate_foreign(scene: Scene, target: str, diagnostics: Diagnostics) -> 
     return out
 
 
-def _foreign(m: M.Material) -> bool:
-    return isinstance(m, M.Unknown) and m.source_format == SOURCE and m.type in MATERIALS
+def approximate_material(scene: Scene, name: str, target: str, diagnostics: Diagnostics
+                         ) -> tuple[M.Material, dict[str, M.Material]]:
+    """One material of `scene` approximated for `target` (the scene is not
+    changed): the material and the parts it adds (name -> material), for a
+    writer that meets a foreign material the pass did not replace."""
+    out = copy.copy(scene)
+    out.materials = dict(scene.materials)
+    new = _Converter(out, target, diagnostics).material(name, force=True)
+    return new, {n: m for n, m in out.materials.items() if n not in scene.materials}
+
+
+def _foreign(m: M.Material, target: str | None = None) -> bool:
+    """Whether `m` is a material this pass replaces for `target`: LuxCore's
+    five for any target but LuxCore and LuxRender (whose writers translate
+    them), LuxRender's five for any but those two, LuxRender's own three for
+    any but LuxRender."""
+    from ..formats.luxrender.luxcore_materials import SHARED
+    if not isinstance(m, M.Unknown):
+        return False
+    if m.source_format == SOURCE and m.type in MATERIALS:
+        return target not in (SOURCE, LUXRENDER)
+    if m.source_format == LUXRENDER and m.type in SHARED:
+        return target not in (SOURCE, LUXRENDER)
+    if m.source_format == LUXRENDER and m.type in LUXRENDER_ONLY:
+        return target != LUXRENDER
+    return False
 
 
 class _Converter:
     def __init__(self, scene: Scene, target: str, diagnostics: Diagnostics):
         self.scene, self.target, self.diags = scene, target, diagnostics
         self.busy: set[str] = set()
+        self.source = SOURCE  # the format of the material being converted
 
     def note(self, what: str, message: str, severity: str = "warning") -> None:
-        self.diags.add("approximated", f"{what}: {message}", None, severity, (SOURCE, self.target))
+        self.diags.add("approximated", f"{what}: {message}", None, severity, (self.source, self.target))
 
     # ------------------------------------------------------------ values
     def value(self, params: dict, key: str, default):
@@ -133,18 +167,26 @@ class _Converter:
             self.note(what, "the coat's absorption (ka, d) is dropped")
 
     # ------------------------------------------------------------ materials
-    def material(self, name: str) -> M.Material:
-        """The canonical material for `name`, converted first if it is foreign."""
+    def material(self, name: str, force: bool = False) -> M.Material:
+        """The canonical material for `name`, converted first if it is
+        foreign (or, with `force`, foreign to any target)."""
         mat = self.scene.materials[name]
-        if not _foreign(mat):
+        if not _foreign(mat, None if force else self.target):
             return mat
+        outer = self.source
+        self.source = mat.source_format
         if name in self.busy:  # a glossycoating whose base chain comes back to it
             self.note(f"material '{name}'", "its base refers back to it; written as a grey diffuse")
             new = M.Diffuse()
+        elif mat.source_format == LUXRENDER:
+            self.busy.add(name)
+            new = self.luxrender(name, mat)
+            self.busy.discard(name)
         else:
             self.busy.add(name)
             new = getattr(self, mat.type)(name, mat.params, f"material '{name}' (LuxCore {mat.type})")
             self.busy.discard(name)
+        self.source = outer
         new.name, new.bump, new.normal_map, new.one_sided = name, mat.bump, mat.normal_map, mat.one_sided
         self.scene.materials[name] = new
         return new
@@ -312,6 +354,106 @@ class _Converter:
         self.note(what, f"written as a diffuse of kd x {albedo:.3f} (its mean albedo): the velvet sheen is "
                   "dropped")
         return M.Diffuse(reflectance=value)
+
+    # ------------------------------------------------------------ LuxRender v1
+    def luxrender(self, name: str, mat: M.Unknown) -> M.Material:
+        """A LuxRender material: the five LuxCore shares through LuxCore's
+        parameters (an exact translation), the others here."""
+        from ..formats.luxrender import luxcore_materials as shared
+        what = f"material '{name}' (LuxRender {mat.type})"
+        if mat.type in shared.SHARED:
+            values, notes = shared.from_luxrender(mat.type, mat.params, self.scene.textures)
+            for message in notes:
+                self.note(what, message)
+            return getattr(self, mat.type)(name, shared.luxcore_strings(values), what)
+        given = {key.split(" ", 1)[1]: (key.split(" ", 1)[0], vals) for key, vals in mat.params.items()}
+
+        def value(key: str, kind: str, default):
+            return shared.lxs_value(given.pop(key, None), kind, default, self.scene.textures)
+        new = getattr(self, "lxs_" + mat.type)(name, value, what)
+        for key in given:
+            self.note(what, f"parameter '{key}' is not a {mat.type} parameter; ignored")
+        return new
+
+    def lxs_shinymetal(self, name: str, value, what: str) -> M.Material:
+        """lux materials/shinymetal.cpp: the sum of a microfacet reflection
+        (Schlick distribution of u, v; a conductor Fresnel whose normal
+        reflectance is Ks, FresnelApproxEta/K) and a mirror reflection of
+        Fresnel reflectance Kr with an optional thin film. Written as a mix
+        of a rough and a smooth conductor of those reflectances, weighted
+        as carpaint's parts (a = r/(r + g), r and g their largest channels)
+        so that each keeps its size while the sum stays at most 1."""
+        ks, kr = value("Ks", "color", RGB(1.0, 1.0, 1.0)), value("Kr", "color", RGB(1.0, 1.0, 1.0))
+        rough = M.Roughness(value("uroughness", "float", 0.1), value("vroughness", "float", 0.1), "ggx")
+        if value("film", "float", 0.0) not in (0, 0.0):
+            self.note(what, "its thin film (film, filmindex) is dropped")
+        value("filmindex", "float", 1.5)
+        if isinstance(ks, TextureRef) or isinstance(kr, TextureRef):
+            a, gloss, mirror = 0.5, ks, kr
+            self.note(what, "textured Ks or Kr: written as an even mix of its glossy and mirror parts (half as "
+                      "bright as LuxRender's sum)")
+        else:
+            g, r = float(_rgb(ks).max()), float(_rgb(kr).max())
+            a = r / (r + g) if r + g > 0 else 0.5
+            if g + r > 1:
+                self.note(what, "its glossy and mirror parts add up to more than 1; clamped")
+            gloss = RGB(*np.minimum(_rgb(ks) / max(1 - a, 1e-9), 1.0))
+            mirror = RGB(*np.minimum(_rgb(kr) / max(a, 1e-9), 1.0))
+        self.note(what, f"written as a mix of a rough conductor ({1 - a:.3f}) and a mirror ({a:.3f})")
+        return self.mix(M.Conductor(name=f"{name}.glossy", reflectance=gloss, roughness=rough),
+                        M.Conductor(name=f"{name}.mirror", reflectance=mirror), a)
+
+    def lxs_scatter(self, name: str, value, what: str) -> M.Material:
+        """lux materials/scattermaterial.cpp: a surface that scatters like a
+        Schlick phase function of albedo Kd and asymmetry g (used on the
+        boundary of a medium). Written as a diffuse transmission that sends
+        the share (1 + g)/2 forward and (1 - g)/2 back; the lobes' shape is
+        not kept."""
+        kd, g = value("Kd", "color", RGB(0.9, 0.9, 0.9)), value("g", "color", 0.0)
+        if isinstance(g, TextureRef):
+            self.note(what, "a textured asymmetry g is read as 0")
+            g = 0.0
+        g = float(np.clip(_grey(g), -1.0, 1.0))
+        self.note(what, f"its phase-function scattering written as a diffuse transmission ({(1 + g) / 2:.3f} "
+                  "of Kd forward)")
+        if isinstance(kd, TextureRef):
+            return M.DiffuseTransmission(reflectance=kd, transmittance=kd, scale=0.5)
+        return M.DiffuseTransmission(reflectance=_scale(kd, (1 - g) / 2), transmittance=_scale(kd, (1 + g) / 2))
+
+    def lxs_layered(self, name: str, value, what: str) -> M.Material:
+        """lux materials/layeredmaterial.cpp: up to four materials, each with
+        an opacity (1) that mixes it with a null transmission, stacked by a
+        LayeredBSDF that walks between them. Written as nested mixes, the
+        first layer on top: ``opacity`` of a layer, the rest of what lies
+        below (nothing below the last: a null); the light bouncing between
+        layers is dropped."""
+        layers = []
+        for i in range(1, 5):
+            mname = value(f"namedmaterial{i}", "string", "")
+            opacity = value(f"opacity{i}", "float", 1.0)
+            if mname and mname in self.scene.materials:
+                self.material(mname)
+                layers.append((mname, opacity))
+            elif mname:
+                self.note(what, f"layer material '{mname}' is not defined; skipped")
+        self.note(what, "written as a mix of its layers by their opacities; the light between layers is dropped")
+        below = None
+        for i, (mname, opacity) in reversed(list(enumerate(layers))):
+            if isinstance(opacity, (int, float)) and opacity >= 1:
+                below = mname
+                continue
+            if below is None:
+                below = f"{name}.null"
+                self.scene.materials[below] = M.Interface(name=below)
+            mix = M.Mix(name=f"{name}.layer{i + 1}", materials=(below, mname), amount=opacity)
+            self.scene.materials[mix.name] = mix
+            below = mix.name
+        if below is None:
+            return M.Interface()
+        top = copy.copy(self.scene.materials[below])
+        if below.startswith(f"{name}.layer"):
+            del self.scene.materials[below]  # the top mix is the material itself
+        return top
 
     # ------------------------------------------------------------ lights
     def laser(self, light: L.UnknownLight) -> L.Light:

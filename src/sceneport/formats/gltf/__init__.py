@@ -11,10 +11,16 @@ _HINT = re.compile(r'"asset"\s*:\s*\{[^}]*"version"\s*:\s*"2\.')
 STATUS = {
     "files": ".gltf with external or data-URI buffers, .glb",
     "scene": "default scene, node hierarchy (matrix or TRS), meshes (all primitives, triangles/strips/fans)",
-    "materials": "metallic-roughness as principled; KHR_materials_emissive_strength, _ior, _transmission",
-    "lights": "KHR_lights_punctual (point, spot, directional); a default environment when none",
+    "meshes": "sparse and normalized/integer accessors (KHR_mesh_quantization), the uv set a material names, "
+              "KHR_draco_mesh_compression (DracoPy); EXT_meshopt_compression: uncompressed fallback only",
+    "materials": "metallic-roughness as principled (metallicRoughnessTexture B/G channels, KHR_texture_transform); "
+                 "KHR_materials_emissive_strength, _ior, _transmission, _specular, _clearcoat, _sheen, _volume "
+                 "(an absorbing medium), _unlit (emission on black)",
+    "lights": "KHR_lights_punctual (point, spot, directional; cd and lx / 683 as Blender exports watts); "
+              "a default environment when none",
     "cameras": "perspective (yfov, vertical), orthographic; a default camera when none",
-    "not yet": "sparse accessors, skins, morph targets, animations, KHR_texture_transform, metallicRoughnessTexture",
+    "not yet": "skins, morph targets, animations, EXT_meshopt_compression decoding, emissive/transmission/"
+               "extension textures (their factors are used)",
 }
 
 

@@ -25,9 +25,15 @@ Conventions mapped to the canonical model:
   occlusionTexture: dropped (a path tracer computes occlusion).
 - Sparse accessors are applied; skins, morph targets and animations are
   reported dropped (a still scene is read).
-- KHR_lights_punctual: point and spot in candela, directional in lux, taken
-  as the renderer's intensity and irradiance numbers (1 cd -> intensity 1),
-  with a note: renderers have no photometric units.
+- KHR_lights_punctual: point and spot in candela, directional in lux,
+  divided by 683 lm/W into the renderer's W/sr and W/m^2, as Blender's
+  glTF exporter (default "Standard" mode) converts watts (see `light`).
+- KHR_draco_mesh_compression (draco.py, DracoPy), KHR_mesh_quantization
+  (integer and normalized accessors everywhere), the uv set a material's
+  textures name (texCoord); KHR_materials_clearcoat, _sheen, _specular,
+  _volume, _unlit (material_extensions.py). EXT_meshopt_compression is not
+  decoded (no maintained Python decoder): a SceneError when the file
+  needs it, its uncompressed fallback when it has one.
 """
 
 from __future__ import annotations
@@ -52,14 +58,26 @@ from ...scene import textures as T
 from ...scene.scene import Scene
 from ...scene.spectra import RGB
 from ..jsonloc import JObject, parse
+from . import draco, material_extensions
 
 FORMAT = "gltf"
 _COMPONENTS = {5120: "i1", 5121: "u1", 5122: "<i2", 5123: "<u2", 5125: "<u4", 5126: "<f4"}
 _NORMALIZE = {5120: 127.0, 5121: 255.0, 5122: 32767.0, 5123: 65535.0}
 _WIDTH = {"SCALAR": 1, "VEC2": 2, "VEC3": 3, "VEC4": 4, "MAT2": 4, "MAT3": 9, "MAT4": 16}
 _EXTENSIONS = {"KHR_materials_emissive_strength", "KHR_materials_ior", "KHR_materials_transmission",
-               "KHR_lights_punctual", "KHR_texture_transform"}
+               "KHR_lights_punctual", "KHR_texture_transform", "KHR_draco_mesh_compression",
+               "KHR_mesh_quantization", *material_extensions.READ}
+LUMENS_PER_WATT = 683.0  # photometric to radiometric, as Blender's glTF exporter converts (see `light`)
 _IGNORED = ("extras", "name")  # free-form data and names: consumed without meaning
+
+
+def _normalized(values: np.ndarray, ctype: int) -> np.ndarray:
+    """glTF 2.0 spec, the table of normalized integer types (used by
+    KHR_mesh_quantization as well): a normalized integer c is
+    c / max for unsigned types, max(c / max, -1) for signed ones."""
+    if ctype not in _NORMALIZE:
+        return values
+    return np.maximum(values.astype(np.float64) / _NORMALIZE[ctype], -1.0)
 
 
 def _quat_matrix(q) -> np.ndarray:
@@ -87,6 +105,10 @@ class _Reader:
         self.material_emission: dict[int, object] = {}
         self.material_alpha: dict[int, object] = {}  # cut-out of the shapes using the material
         self.texture_names: dict[tuple, str] = {}
+        self.material_medium: dict[int, str] = {}  # KHR_materials_volume: the inside of its shapes
+        self.two_sided_emission: set[int] = set()  # materials whose emission shows on both sides (unlit)
+        self.material_uv_set: dict[int, int] = {}  # the TEXCOORD_n its textures read
+        self.uv_sets: dict[int, str] = {}  # texCoord -> the first texture reading it, of the material being read
         self.embedded_dir: str | None = None
 
     # ------------------------------------------------------------ helpers
@@ -213,6 +235,11 @@ class _Reader:
             b = self.item("buffers", index, where)
             uri = b.take("uri")
             length = int(self.number(b, "byteLength", 0))
+            if uri is None and "EXT_meshopt_compression" in (b.get("extensions") or {}):
+                # a placeholder for the decoded data of meshopt-compressed views: no bytes of its own
+                raise SceneError(f"buffers[{index}] holds EXT_meshopt_compression data, which is not decoded "
+                                 "(no maintained Python decoder): decompress the file first (e.g. gltf-transform "
+                                 "copy)", self.loc(b, "extensions"))
             if uri is None:
                 if self.glb_bin is None:
                     raise SceneError(f"buffers[{index}] has no uri and there is no .glb binary chunk", where)
@@ -231,6 +258,16 @@ class _Reader:
         length = int(self.number(v, "byteLength", 0))
         stride = v.take("byteStride")
         v.take("target")
+        ext = v.take("extensions")
+        if isinstance(ext, JObject) and "EXT_meshopt_compression" in ext:
+            # EXT_meshopt_compression README: a view's own buffer, offset and length are the
+            # uncompressed fallback; it is read when it has data (checked in `buffer`)
+            self.diags.add("approximated", f"bufferViews[{index}]: EXT_meshopt_compression not decoded; the "
+                           "uncompressed fallback is read", self.loc(v, "extensions"), severity="note",
+                           formats=(FORMAT,))
+        elif ext is not None:
+            self.diags.add("unsupported", f"bufferViews[{index}]: extensions {sorted(ext)} not read",
+                           self.loc(v, "extensions"), formats=(FORMAT,))
         if off + length > len(buf):
             raise SceneError(f"bufferViews[{index}] runs past the end of its buffer", self.loc(v))
         return buf[off:off + length], length, stride
@@ -238,17 +275,7 @@ class _Reader:
     def accessor(self, index, where: SourceLoc) -> np.ndarray:
         """spec 3.6.2: typed elements of a buffer view, strided, optionally
         normalised; shape (count, width)."""
-        a = self.item("accessors", index, where)
-        ctype = a.take("componentType")
-        if ctype not in _COMPONENTS:
-            raise SceneError(f"accessors[{index}]: unknown componentType {ctype}", self.loc(a, "componentType"))
-        atype = a.take("type")
-        if atype not in _WIDTH:
-            raise SceneError(f"accessors[{index}]: unknown type {atype!r}", self.loc(a, "type"))
-        count = int(self.number(a, "count", 0))
-        width = _WIDTH[atype]
-        normalized = a.take("normalized", False)
-        a.take("min"), a.take("max")
+        a, ctype, count, width, normalized = self.accessor_header(index, where)
         dt = np.dtype(_COMPONENTS[ctype])
         sparse = a.take("sparse")
         if "bufferView" not in a:
@@ -270,9 +297,34 @@ class _Reader:
                 out = np.ascontiguousarray(rows).view(dt).reshape(count, width)
         if sparse is not None:
             out = self.sparse(sparse, out, dt, width, index, self.loc(a, "sparse"))
-        if normalized and ctype in _NORMALIZE:
-            out = np.maximum(out.astype(np.float64) / _NORMALIZE[ctype], -1.0)
-        return out
+        return _normalized(out, ctype) if normalized else out
+
+    def accessor_header(self, index, where: SourceLoc) -> tuple[JObject, int, int, int, bool]:
+        """An accessor's description (spec 3.6.2): the object, componentType,
+        count, components per element and `normalized`."""
+        a = self.item("accessors", index, where)
+        ctype = a.take("componentType")
+        if ctype not in _COMPONENTS:
+            raise SceneError(f"accessors[{index}]: unknown componentType {ctype}", self.loc(a, "componentType"))
+        atype = a.take("type")
+        if atype not in _WIDTH:
+            raise SceneError(f"accessors[{index}]: unknown type {atype!r}", self.loc(a, "type"))
+        count = int(self.number(a, "count", 0))
+        normalized = a.take("normalized", False)
+        a.take("min"), a.take("max")
+        return a, ctype, count, _WIDTH[atype], bool(normalized)
+
+    def draco_accessor(self, index, decoded: np.ndarray, where: SourceLoc) -> np.ndarray:
+        """An accessor whose data comes from a Draco-decoded attribute
+        (KHR_draco_mesh_compression: the accessor keeps its type, count and
+        `normalized`; its bufferView, if any, is an uncompressed fallback)."""
+        a, ctype, count, width, normalized = self.accessor_header(index, where)
+        for k in ("bufferView", "byteOffset", "sparse"):
+            a.take(k)
+        if decoded.shape != (count, width):
+            raise SceneError(f"accessors[{index}]: {count} x {width} components, the Draco data has "
+                             f"{decoded.shape[0]} x {decoded.shape[1]}", self.loc(a))
+        return _normalized(decoded, ctype) if normalized and decoded.dtype.kind in "iu" else decoded
 
     def view_elements(self, o: JObject, dt: np.dtype, count: int, width: int, what: str) -> np.ndarray:
         """`count` tightly packed elements at a bufferView and byteOffset."""
@@ -336,9 +388,9 @@ class _Reader:
                     ext.take(k)
                     self.diags.add("unsupported", f"{what}: texture extension {k} dropped", self.loc(ext, k),
                                    formats=(FORMAT,))
-        if texcoord != 0:
-            self.diags.add("approximated", f"{what}: texCoord {texcoord} read as TEXCOORD_0", self.loc(ti, "texCoord"),
-                           formats=(FORMAT,))
+        if not isinstance(texcoord, int) or isinstance(texcoord, bool) or texcoord < 0:
+            raise SceneError(f"{what}: texCoord {texcoord!r} is not a set number", self.loc(ti, "texCoord"))
+        self.uv_sets.setdefault(texcoord, what)
         key = (index, encoding, kind, channel, mapping.su, mapping.sv, mapping.du, mapping.dv)
         if key in self.texture_names:
             return T.TextureRef(self.texture_names[key])
@@ -429,6 +481,7 @@ class _Reader:
         name = given if isinstance(given, str) and given and given not in self.scene.materials else f"material-{index}"
         ext = self.extensions(m)
         p = M.Principled(name=name)
+        self.uv_sets = {}
         pbr = m.take("pbrMetallicRoughness")
         base_factor = [1.0, 1.0, 1.0, 1.0]
         if pbr is not None:
@@ -488,7 +541,15 @@ class _Reader:
                            self.loc(m, "emissiveTexture"), formats=(FORMAT,))
         if any(emissive):
             self.material_emission[index] = RGB(*(e * strength for e in emissive))
-        self.scene.materials[name] = p
+        material = material_extensions.lower(self, ext, p, index, m, base_factor)
+        if self.uv_sets:
+            # the canonical mesh has one uv set: the first texture's (base colour first)
+            chosen, first = next(iter(self.uv_sets.items()))
+            self.material_uv_set[index] = chosen
+            for other, what in list(self.uv_sets.items())[1:]:
+                self.diags.add("approximated", f"{what}: texCoord {other} read as TEXCOORD_{chosen} ({first}'s; "
+                               "a mesh has one uv set)", self.loc(m), formats=(FORMAT,))
+        self.scene.materials[name] = material
         self.material_names[index] = name
         return name
 
@@ -572,44 +633,75 @@ class _Reader:
             raise SceneError(f"meshes[{index}] has no primitives", self.loc(mesh))
         for k, prim in enumerate(prims):
             p = self.obj(prim, "primitive", self.loc(mesh, "primitives"))
+            what = f"mesh {index} primitive {k}"
             mode = p.take("mode", 4)
             attrs = self.obj(p.take("attributes"), "attributes", self.loc(p))
             if "POSITION" not in attrs:
                 raise SceneError("primitive without POSITION", self.loc(p, "attributes"))
-            pos = self.accessor(attrs.take("POSITION"), self.loc(attrs, "POSITION")).astype(np.float64)
+            ext = self.extensions(p)
+            draco_mesh, draco_ids = None, {}
+            if "KHR_draco_mesh_compression" in ext:
+                dr = ext["KHR_draco_mesh_compression"]
+                data, _, _ = self.view_bytes(dr.take("bufferView"), self.loc(dr, "bufferView"))
+                draco_mesh = draco.decode_mesh(data, self.loc(dr, "bufferView"))
+                draco_ids = self.obj(dr.take("attributes"), "KHR_draco_mesh_compression attributes", self.loc(dr))
+
+            def attribute(key):
+                if key in draco_ids:
+                    values = draco.attribute(draco_mesh, draco_ids.take(key), key, self.loc(draco_ids, key))
+                    return self.draco_accessor(attrs.take(key), values, self.loc(attrs, key)).astype(np.float64)
+                return self.accessor(attrs.take(key), self.loc(attrs, key)).astype(np.float64)
+
+            mat_index = p.take("material")
+            material = self.material(mat_index)
+            uv_set = f"TEXCOORD_{self.material_uv_set.get(mat_index, 0)}"
+            pos = attribute("POSITION")
             normals = uvs = None
             if "NORMAL" in attrs:
-                normals = self.accessor(attrs.take("NORMAL"), self.loc(attrs, "NORMAL")).astype(np.float64)
-            if "TEXCOORD_0" in attrs:
-                uvs = self.accessor(attrs.take("TEXCOORD_0"), self.loc(attrs, "TEXCOORD_0")).astype(np.float64)
+                normals = attribute("NORMAL")
+            if uv_set in attrs:
+                uvs = attribute(uv_set)
                 uvs = np.column_stack([uvs[:, 0], 1.0 - uvs[:, 1]])  # top-left origin -> bottom-left
+            elif mat_index in self.material_uv_set:
+                self.diags.add("approximated", f"{what}: its material's textures read {uv_set}, which the primitive "
+                               "does not have; the target's default uvs apply", self.loc(p, "attributes"),
+                               formats=(FORMAT,))
             for extra in attrs.unused():
                 attrs.take(extra)
-                self.diags.add("dropped", f"mesh {index} primitive {k}: attribute {extra} dropped",
+                self.diags.add("dropped", f"{what}: attribute {extra} dropped",
                                self.loc(attrs, extra), severity="note", formats=(FORMAT,))
-            if "indices" in p:
+            for extra in draco_ids.unused() if draco_ids else ():
+                draco_ids.take(extra)
+            if draco_mesh is not None:
+                idx = draco.indices(draco_mesh)
+                if "indices" in p:
+                    self.draco_accessor(p.take("indices"), idx.reshape(-1, 1), self.loc(p, "indices"))
+                if mode != 4:
+                    raise SceneError(f"{what}: a Draco-compressed primitive must be triangles (mode 4), not "
+                                     f"mode {mode}", self.loc(p, "mode"))
+            elif "indices" in p:
                 idx = self.accessor(p.take("indices"), self.loc(p, "indices")).reshape(-1).astype(np.int64)
             else:
                 idx = np.arange(len(pos), dtype=np.int64)
             if idx.size and (idx.max() >= len(pos) or idx.min() < 0):
-                raise SceneError(f"mesh {index} primitive {k}: index {int(idx.max())} out of range for "
+                raise SceneError(f"{what}: index {int(idx.max())} out of range for "
                                  f"{len(pos)} points", self.loc(p, "indices"))
-            tris = self.triangles(idx, mode, f"mesh {index} primitive {k}", self.loc(p))
+            tris = self.triangles(idx, mode, what, self.loc(p))
             if tris is None:
                 continue
             if "targets" in p:
                 p.take("targets")
                 self.diags.add("dropped", "morph targets dropped", self.loc(p), formats=(FORMAT,))
-            self.extensions(p)
-            mat_index = p.take("material")
-            material = self.material(mat_index)
             shape = S.TriangleMesh(transform=world.copy(), material=material,
                                    name=node_name if len(prims) == 1 else f"{node_name}-{k}",
                                    mesh=S.MeshData(positions=pos, indices=tris, normals=normals, uvs=uvs))
             if mat_index in self.material_alpha:
                 shape.alpha = self.material_alpha[mat_index]
             if mat_index in self.material_emission:
-                shape.emission = L.AreaEmission(radiance=self.material_emission[mat_index])
+                shape.emission = L.AreaEmission(radiance=self.material_emission[mat_index],
+                                                two_sided=mat_index in self.two_sided_emission)
+            if mat_index in self.material_medium:
+                shape.media = S.MediumInterface(inside=self.material_medium[mat_index])
             self.scene.shapes.append(shape)
 
     def triangles(self, idx, mode, what, where):
@@ -680,7 +772,14 @@ class _Reader:
         ltype = li.take("type")
         colour = RGB(*self.floats(li, "color", 3, [1.0, 1.0, 1.0]))
         intensity = self.number(li, "intensity", 1.0)
-        value = colour.scaled(intensity)
+        # KHR_lights_punctual: candela (point, spot) and lux (directional).
+        # Blender's exporter in its default "Standard" lighting mode writes
+        # cd = W / (4 pi) * 683 for point and spot lamps of W watts and
+        # lx = W/m^2 * 683 for suns (io_scene_gltf2 blender/exp/lights.py,
+        # PBR_WATTS_TO_LUMENS = 683), and Cycles radiates W / (4 pi) W/sr
+        # from such a lamp: the renderer's intensity is cd / 683 and its
+        # irradiance lx / 683, as in Blender.
+        value = colour.scaled(intensity / LUMENS_PER_WATT)
         if "range" in li:
             li.take("range")
             self.diags.add("dropped", f"light '{node_name}': range (a rasteriser cut-off) dropped",
@@ -703,9 +802,11 @@ class _Reader:
             light = L.DistantLight(name=node_name, transform=aim, irradiance=value)
         else:
             raise SceneError(f"unknown light type {ltype!r}", self.loc(li, "type"))
-        self.diags.add("approximated", f"light '{node_name}': {'lux' if ltype == 'directional' else 'candela'} "
-                       "taken as the renderer's unit (1 cd -> intensity 1)", self.loc(li), severity="note",
-                       formats=(FORMAT,))
+        unit, radiometric = ("lux", "irradiance W/m^2") if ltype == "directional" else ("candela", "intensity W/sr")
+        self.diags.add("approximated", f"light '{node_name}': {intensity:g} {unit} read as {radiometric} "
+                       f"{unit} / {LUMENS_PER_WATT:g} (Blender glTF exporter's \"Standard\" lighting mode: "
+                       f"{LUMENS_PER_WATT:g} lm/W)", self.loc(li, "intensity") if "intensity" in li else self.loc(li),
+                       severity="note", formats=(FORMAT,))
         self.scene.lights.append(light)
 
     # ------------------------------------------------------------ defaults
@@ -742,6 +843,10 @@ class _Reader:
             asset.take(k)
         required = r.take("extensionsRequired", [])
         for e in required:
+            if e == "EXT_meshopt_compression":
+                raise SceneError("required extension EXT_meshopt_compression (meshoptimizer-compressed buffers) "
+                                 "is not supported: no maintained Python decoder; decompress the file first "
+                                 "(e.g. gltf-transform copy)", self.loc(r, "extensionsRequired"))
             if e not in _EXTENSIONS:
                 raise SceneError(f"required extension {e} is not supported", self.loc(r, "extensionsRequired"))
         r.take("extensionsUsed")

@@ -196,6 +196,24 @@ class _Reader:
         # luxrays Property::Get<Matrix4x4>: 16 numbers, column by column
         return np.array(v, dtype=np.float64).reshape(4, 4).T.copy()
 
+    def motion(self, pre: str, name: str):
+        """slg/scene/parseobjects.cpp: `motion.N.time` (increasing) with
+        `motion.N.transformation` (object-to-world at that time). The model
+        holds two times: the first and last steps; the scene's transform
+        times become theirs. None without motion."""
+        steps = sorted(int(x) for x in self.props.names(pre + "motion.") if x.isdigit())
+        if not steps:
+            return None
+        times = [self.float(f"{pre}motion.{i}.time", 0.0) for i in steps]
+        mats = [self.matrix(f"{pre}motion.{i}.transformation") for i in steps]
+        if any(x is None for x in mats):
+            raise SceneError(f"object '{name}': a motion step without a transformation", self.loc(pre + "motion."))
+        if len(steps) > 2:
+            self.approx(f"{pre}motion.{steps[1]}.time", f"object '{name}': {len(steps)} motion steps kept as the "
+                        "first and the last (linear between them)")
+        self.scene.options.transform_times = (times[0], times[-1])
+        return mats[0], mats[-1]
+
     def vec3(self, name: str, default):
         v = self.floats(name, 3)
         return tuple(default) if v is None else tuple(v)
@@ -1176,11 +1194,13 @@ class _Reader:
         if mat not in self.scene.materials:
             raise SceneError(f"object '{name}': undefined material '{mat}'", mat_p.value_loc())
         m = self.matrix(pre + "transformation")
+        m_end = self.motion(pre, name)
+        if m_end is not None:
+            m, m_end = m_end
         parts = _flatten(d, np.eye(4))
         extras = self.mat_extras.get(mat, {})
-        for k, (geometry, xf, levels) in enumerate(parts):
-            if m is not None:
-                xf = m @ xf
+        for k, (geometry, local, levels) in enumerate(parts):
+            xf = local if m is None else m @ local
             # a group becomes one shape per member, named after the object
             shape_name = name if len(parts) == 1 else f"{name}.{k}"
             if isinstance(geometry, S.Curves):
@@ -1193,6 +1213,8 @@ class _Reader:
             shape.emission = extras.get("emission")
             shape.media = extras.get("media")
             shape.alpha = extras.get("alpha")
+            if m_end is not None:
+                shape.transform_end = m_end @ local
             self.scene.shapes.append(shape)
         if self.bool(pre + "camerainvisible", False):
             self.approx(pre + "camerainvisible", f"object '{name}': camera invisibility is not kept")

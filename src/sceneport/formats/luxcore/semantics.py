@@ -82,8 +82,8 @@ def coat_from_ks(ks) -> tuple[float, object]:
     f = min(max(f, 1e-6), 0.999)
     eta = (1 + math.sqrt(f)) / (1 - math.sqrt(f))
     specular = RGB(ks.r / f, ks.g / f, ks.b / f) if isinstance(ks, RGB) else 1.0
-    if isinstance(specular, RGB) and specular == RGB(1.0, 1.0, 1.0):
-        specular = 1.0
+    if isinstance(specular, RGB) and all(abs(c - 1.0) < 1e-12 for c in (specular.r, specular.g, specular.b)):
+        specular = 1.0  # a grey Ks (division rounding aside)
     return eta, specular
 
 

@@ -292,6 +292,11 @@ class _Writer:
         if (cam.shutter_open, cam.shutter_close) != (0.0, 1.0):
             self.put("scene.camera.shutteropen", num(cam.shutter_open))
             self.put("scene.camera.shutterclose", num(cam.shutter_close))
+        if _moving(cam.transform, cam.transform_end) is not None:
+            # not yet: LuxCore cameras take a motion system too (slg/scene/parseobjects.cpp
+            # notes theirs is local-to-global), which needs this writer's mirrored
+            # camera frame at both keys
+            self.warn("dropped", "camera motion blur is not written (the start transform is used)")
         if cam.medium and cam.medium in self.scene.media:
             self.put("scene.camera.volume", quote(self.id("volume", cam.medium)))
 
@@ -550,8 +555,10 @@ class _Writer:
                 return
             # metal2 with a fresnelcolor texture: LuxCore's metal given by its colour
             tex = f"{pre[len('scene.materials.'):-1]}__fresnel"
-            self.lines_before.append(f'scene.textures.{tex}.type = "fresnelcolor"')
-            self.lines_before.append(f"scene.textures.{tex}.kr = {self.value(mat.reflectance, what, '1')}")
+            # here, not before the textures: its kr may be one (LuxCore defines
+            # textures in the order their names first appear)
+            self.put(f"scene.textures.{tex}.type", '"fresnelcolor"')
+            self.put(f"scene.textures.{tex}.kr", self.value(mat.reflectance, what, '1'))
             self.put(pre + "type", '"metal2"')
             self.put(pre + "fresnel", tex)
             self.roughness(pre, mat.roughness, what)
@@ -629,8 +636,8 @@ class _Writer:
             metal = pre if "dielectric" not in parts else f"scene.materials.{base}__metal."
             alpha = self.squared(mat.roughness, what)
             tex = f"{metal[len('scene.materials.'):-1]}__fresnel"
-            self.lines_before.append(f'scene.textures.{tex}.type = "fresnelcolor"')
-            self.lines_before.append(f"scene.textures.{tex}.kr = {self.value(mat.base_color, what, '0.5')}")
+            self.put(f"scene.textures.{tex}.type", '"fresnelcolor"')  # after the textures it uses
+            self.put(f"scene.textures.{tex}.kr", self.value(mat.base_color, what, '0.5'))
             self.put(metal + "type", '"metal2"')
             self.put(metal + "fresnel", tex)
             self.put(metal + "uroughness", alpha)
@@ -680,7 +687,13 @@ class _Writer:
                 self.warn("approximated", f"{what}: coated diffuse ({mat.model}) written as LuxCore glossy2 "
                           "(an Ashikhmin-Shirley coat)")
             self.put(pre + "type", '"glossy2"')
-            self.put(pre + "kd", self.value(mat.diffuse, what))
+            # glossy2's base shows kd (1 - Schlick): the kd that gives the
+            # source model's diffuse albedo (passes/coated.py)
+            from ...passes import coated
+            kd, why = coated.written_diffuse(mat, "ashikhmin-shirley")
+            if why:
+                self.warn("approximated", f"{what}: {why}")
+            self.put(pre + "kd", self.value(kd, what))
             if isinstance(mat.eta, (int, float)) and isinstance(mat.specular, (int, float, RGB)):
                 self.put(pre + "ks", self.colour(sem.ks_from_coat(float(mat.eta), mat.specular), what))
             else:
@@ -737,6 +750,8 @@ class _Writer:
             self.put(pre + "type", quote(mat.type))
             for k in sorted(mat.params):
                 self.put(pre + k, " ".join(mat.params[k]))
+        elif isinstance(mat, M.Unknown) and mat.source_format == "luxrender":
+            self.luxrender_material(pre, name, mat, what)
         else:
             self.warn("approximated", f"{what}: {type(mat).__name__} {getattr(mat, 'type', '')} has no LuxCore "
                       "equivalent; written as a grey matte")
@@ -758,8 +773,38 @@ class _Writer:
         if mat.one_sided and not isinstance(mat, (M.Dielectric, M.Interface, M.Mix, M.TwoSided)):
             self.warn("approximated", f"{what}: a one-sided material is two-sided in LuxCore")
 
+    def luxrender_material(self, pre: str, name: str, mat: M.Unknown, what: str) -> None:
+        """A LuxRender v1 material without a family in the model: the five
+        LuxCore shares translated exactly (formats/luxrender/
+        luxcore_materials.py), the others approximated as for every target
+        (passes/foreign_materials.py), their parts written first."""
+        from ..luxrender import luxcore_materials as shared
+        if mat.type not in shared.SHARED:
+            from ...passes.foreign_materials import approximate_material
+            new, parts = approximate_material(self.scene, name, "luxcore", self.diags)
+            for part_name in M.dependency_order(parts):
+                self.material_body(part_name, parts[part_name])
+            new.bump, new.normal_map = None, None  # written by the caller
+            self.material_body(name, new)
+            return
+        values, notes = shared.from_luxrender(mat.type, mat.params, self.scene.textures)
+        for message in notes:
+            self.warn("dropped", f"{what} (LuxRender {mat.type}): {message}")
+        self.put(pre + "type", quote(mat.type))
+        for key, v in values.items():
+            if key == "base":
+                self.put(pre + key, quote(self.id("material", v)))
+            elif isinstance(v, bool):
+                self.put(pre + key, "1" if v else "0")
+            elif isinstance(v, str):
+                if v:
+                    self.put(pre + key, quote(v))
+            else:
+                self.put(pre + key, self.value(v, what))
+
     def materials(self) -> None:
-        for name in M.dependency_order(self.scene.materials, sorted(self.scene.materials)):
+        from ..luxrender.luxcore_materials import definition_order  # a coating's base first, too
+        for name in definition_order(self.scene.materials, sorted(self.scene.materials)):
             self.material_body(name, self.scene.materials[name])
 
     def variant(self, shape: S.Shape, index: int) -> str:
@@ -874,7 +919,7 @@ class _Writer:
         return rel
 
     def shapes(self) -> None:
-        entries = [(s, np.asarray(s.transform)) for s in self.scene.shapes]
+        entries = [(s, np.asarray(s.transform), _moving(s.transform, s.transform_end)) for s in self.scene.shapes]
         if self.scene.instances:
             self.diags.add("approximated", f"{len(self.scene.instances)} instances expanded into objects "
                            "(they share their PLY files)", None, "note", FMT)
@@ -886,11 +931,15 @@ class _Writer:
                 self.warn("undefined-reference", f"instance of undefined group '{inst.group}' is dropped")
                 continue
             for s in g.shapes:
-                entries.append((s, np.asarray(inst.transform) @ np.asarray(s.transform)))
+                inst_end = _moving(inst.transform, inst.transform_end)
+                shape_end = _moving(s.transform, s.transform_end)
+                end = None
+                if inst_end is not None or shape_end is not None:
+                    end = (np.asarray(inst.transform if inst_end is None else inst_end)
+                           @ np.asarray(s.transform if shape_end is None else shape_end))
+                entries.append((s, np.asarray(inst.transform) @ np.asarray(s.transform), end))
         used: set = set()  # source names already written: a repeated one gets its position
-        for i, (shape, xf) in enumerate(entries):
-            if shape.transform_end is not None:
-                self.warn("dropped", f"shape '{shape.name}': motion blur is not written")
+        for i, (shape, xf, xf_end) in enumerate(entries):
             curves = isinstance(shape, S.Curves)
             # pyluxcore 2.11 aborts ("malloc(): invalid size") on a subdiv whose
             # source mesh has uvs (measured, inline and PLY): those get the triangles
@@ -913,7 +962,21 @@ class _Writer:
             else:
                 self.object_lines.append(f"{pre}ply = {quote(self.ply_for(shape, mesh, name))}")
             self.object_lines.append(f"{pre}material = {quote(self.id('material', mat))}")
-            if not np.allclose(xf, np.eye(4)):
+            t0, t1 = self.scene.options.transform_times
+            if xf_end is not None and t1 <= t0:
+                # LuxCore refuses motion times that do not increase (parseobjects.cpp)
+                self.warn("dropped", f"shape '{shape.name}': motion with equal transform times; start transform used")
+                xf_end = None
+            if xf_end is not None:
+                # slg/scene/parseobjects.cpp: `motion.N.time` (increasing) with the
+                # object-to-world `motion.N.transformation` at that time (LuxCore
+                # inverts it). Measured (tests/test_render_gaps.py): a sphere moving
+                # over the shutter gives a uniform smear of the expected length.
+                for k, (time, m) in enumerate(((t0, xf), (t1, xf_end))):
+                    self.object_lines.append(f"{pre}motion.{k}.time = {num(time)}")
+                    self.object_lines.append(f"{pre}motion.{k}.transformation = "
+                                             f"{nums(np.asarray(m, dtype=np.float64).T.reshape(-1))}")
+            elif not np.allclose(xf, np.eye(4)):
                 self.object_lines.append(f"{pre}transformation = "
                                          f"{nums(np.asarray(xf, dtype=np.float64).T.reshape(-1))}")
 
@@ -1189,6 +1252,13 @@ def _scaled(v, s):
     if isinstance(v, RGB):
         return v.scaled(s)
     return v
+
+
+def _moving(start, end):
+    """`end` when a transform moves (start != end), else None."""
+    if end is None or np.array_equal(np.asarray(start), np.asarray(end)):
+        return None
+    return np.asarray(end)
 
 
 def _is_zero(v) -> bool:

@@ -44,11 +44,13 @@ from ...scene import shapes as S
 from ...scene import textures as T
 from ...scene.scene import Scene
 from ...scene.spectra import RGB, Blackbody, NamedSpectrum, SampledSpectrum, blackbody_peak_over_luminance
-from ..luxcore.semantics import constant_of, energy_conserving_transmittance
+from ..luxcore.semantics import coat_from_ks, constant_of, energy_conserving_transmittance
 from ..pbrt import transforms as X
 from ..pbrt.parser import Directive, Param, ParamSet
-from ..pbrt.scene_api import DirectiveReader, keep_rest, plain, quadric, report_unused, tri_indices, window
+from ..pbrt.scene_api import (DirectiveReader, keep_rest, paused_gc, plain, quadric, report_unused, tri_indices,
+                              window)
 from ...passes import procedural as proc
+from . import luxcore_materials as shared
 from .syntax import LxsParser
 
 FORMAT = "luxrender"
@@ -194,14 +196,26 @@ class _Reader(DirectiveReader):
             # Kd, Ks 1, uroughness/vroughness 0.1; index > 0 replaces Ks by
             # the Fresnel reflectance of that index.
             if mtype != "glossy":
-                self.warn("deprecated", f"material \"{mtype}\" is LuxRender's old name of glossy", d.loc, "note")
+                # glossy.cpp is not glossy2.cpp: a FresnelBlend (Ashikhmin-Shirley, pbrt-v3's substrate) where
+                # glossy2 has a Schlick coating; the model has one family for both, so .lxs output says glossy.
+                self.warn("approximated", f"material \"{mtype}\" (LuxRender's older glossy, an Ashikhmin-Shirley "
+                          "FresnelBlend) is read as the coated diffuse of pbrt's substrate; LuxRender output writes "
+                          "it as glossy (Schlick coating)", d.loc, "note")
             ks = v(ps, "Ks", RGB(1.0, 1.0, 1.0))
             index = v(ps, "index", 0.0, "float")
-            eta = 1.5
+            # Ks is the coat's normal-incidence reflectance (Schlick's F0); the
+            # canonical coat is an eta with a specular ratio (luxcore/semantics.py
+            # coat_from_ks: the LuxCore reader's convention, exact both ways)
             if isinstance(index, T.TextureRef):
                 self.warn("approximated", "glossy \"index\" texture: read as index 1.5", d.loc)
+                eta, ks = 1.5, 1.0
             elif index > 0:
-                eta, ks = index, ((index - 1) / (index + 1)) ** 2
+                eta, ks = index, 1.0
+            elif isinstance(ks, (int, float, RGB)):
+                eta, ks = coat_from_ks(ks)
+            else:
+                eta = 1.5
+                self.warn("approximated", "glossy: a textured Ks becomes a specular scale over index 1.5", d.loc)
             for absorb in ("d", "Ka"):
                 p = ps.find(absorb, ("float", "color", "texture"))
                 if p is not None and not (p.type != "texture" and np.all(np.asarray(p.values, dtype=float) == 0)):
@@ -288,10 +302,29 @@ class _Reader(DirectiveReader):
             return M.TwoSided(**base, front=front, back=back)
         if mtype in ("null", "none", ""):
             return M.Interface(**base)
+        if mtype in KEPT_MATERIALS:
+            self._check_kept(mtype, ps, d)
         params = keep_rest(ps)
         if mtype not in KEPT_MATERIALS:
             self.warn("unknown-type", f"material \"{mtype}\" is not a LuxRender v1 material; kept as unknown", d.loc)
         return M.Unknown(**base, type=mtype, source_format=FORMAT, params=params)
+
+    def _check_kept(self, mtype: str, ps: ParamSet, d: Directive) -> None:
+        """A material kept in LuxRender's vocabulary: parameters its
+        renderer source does not read are reported (and not kept), named
+        materials must exist (materials/glossy2.cpp: "Base material for
+        glossycoating is incorrect"; layeredmaterial.cpp)."""
+        known = shared.luxrender_names(mtype)
+        for p in ps:
+            if not p.looked_up and p.name not in known:
+                p.looked_up = True
+                self.warn("unused-parameter", f"parameter {p.decl} is not used by LuxRender's {mtype} "
+                          "(not kept)", p.loc)
+        refs = (["basematerial"] if mtype == "glossycoating" else []) + \
+            [f"namedmaterial{i}" for i in range(1, 5) if mtype == "layered" and ps.has(f"namedmaterial{i}")]
+        for ref in refs:
+            self._named(ps, ref, d)
+            ps.find(ref, ("string",)).looked_up = False  # kept by keep_rest
 
     def _thin_film(self, ps, d):
         """glass.cpp, mirror.cpp, shinymetal.cpp: "film" (nm) and
@@ -1192,8 +1225,9 @@ def read(path: str, diagnostics: Diagnostics | None = None) -> Scene:
     """Read a LuxRender v1 `.lxs` file and the files it includes."""
     diags = diagnostics if diagnostics is not None else Diagnostics()
     parser = LxsParser(path)
-    directives = list(parser.directives())
-    scene = _Reader(path, diags).run(directives)
+    with paused_gc():  # many small objects, none garbage yet (scene_api.paused_gc)
+        directives = list(parser.directives())
+        scene = _Reader(path, diags).run(directives)
     scene.source_files[:0] = parser.files
     report_unused(parser, diags, FORMAT, "LuxRender v1")
     scene.diagnostics = diags

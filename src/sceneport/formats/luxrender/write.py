@@ -31,6 +31,7 @@ from ...scene.spectra import RGB, Blackbody, NamedSpectrum, SampledSpectrum, bla
 from ..asset_copy import copy_asset
 from ..pbrt.write import (INLINE_LIMIT, _scalar_eta, fmt, fmt_array, fmt_list, named_to_rgb,
                           primitive_mesh)
+from . import luxcore_materials as shared
 from .read import FORMAT, METAL_NAMES, linear_tonemap_factor, rgb_luminance
 
 FILTER_NAMES = {"point": "nearest", "bilinear": "bilinear", "trilinear": "mipmap_trilinear", "ewa": "mipmap_ewa"}
@@ -452,7 +453,7 @@ class _Writer:
     # -------------------------------------------------------------- materials
 
     def materials(self):
-        for name in M.dependency_order(self.scene.materials):
+        for name in shared.definition_order(self.scene.materials):
             self.material(name, self.scene.materials[name])
 
     def roughness(self, r: M.Roughness, what: str) -> list[str]:
@@ -487,16 +488,23 @@ class _Writer:
             if m.model != "ashikhmin-shirley":
                 self.note("approximated", f"{what}: a {m.model} coated diffuse written as LuxRender's glossy "
                           "(Ashikhmin-Shirley coating)")
-            ps.append(self.param("Kd", m.diffuse, what=what))
+            # LuxRender glossy is glossy2's model (kd (1 - Schlick)): the Kd that
+            # gives the source model's diffuse albedo (passes/coated.py)
+            from ...passes import coated
+            kd, why = coated.written_diffuse(m, "ashikhmin-shirley")
+            if why:
+                self.note("approximated", f"{what}: {why}")
+            ps.append(self.param("Kd", kd, what=what))
             eta = _scalar_eta(m.eta) if not isinstance(m.eta, T.TextureRef) else 1.5
-            r0 = ((eta - 1) / (eta + 1)) ** 2
-            if m.model == "ashikhmin-shirley" and not (isinstance(m.specular, (int, float))
-                                                       and abs(m.specular - r0) < 1e-9):
-                ps.append(self.param("Ks", m.specular, what=what))  # Ks is the coat's R0 (glossy2.cpp)
+            if m.model == "ashikhmin-shirley" and not (isinstance(m.specular, (int, float)) and m.specular == 1.0):
+                # Ks is the coat's R0 (glossy2.cpp): the eta's, times the specular ratio
+                from ..luxcore.semantics import ks_from_coat
+                ks = ks_from_coat(eta, m.specular) if isinstance(m.specular, (int, float, RGB)) else m.specular
+                ps.append(self.param("Ks", ks, what=what))
             else:
                 # A physical coat: LuxRender's Fresnel term of the index
                 # replaces Ks (glossy2.cpp: index > 0).
-                if not (isinstance(m.specular, (int, float)) and m.specular in (1.0, r0)):
+                if not (isinstance(m.specular, (int, float)) and m.specular == 1.0):
                     self.note("approximated", f"{what}: coat reflection scale (Ks) dropped; the coat's index is written")
                 ps.append(f'"float index" [{fmt(eta)}]')
             ps += self.roughness(m.roughness, what)
@@ -542,7 +550,10 @@ class _Writer:
             mtype = "null"
         elif isinstance(m, M.Unknown) and m.source_format == FORMAT:
             mtype = m.type
-            ps += [_raw(k, v) for k, v in m.params.items()]
+            ps += [self.kept_param(m.type, k, v) for k, v in m.params.items()]
+        elif isinstance(m, M.Unknown) and m.source_format == "luxcore" and m.type in shared.SHARED:
+            mtype = m.type
+            ps += self.luxcore_material(m, what)
         else:
             self.note("approximated", f"{what}: {type(m).__name__}"
                       f"{' ' + m.type if isinstance(m, M.Unknown) else ''} has no LuxRender v1 equivalent here; "
@@ -550,6 +561,38 @@ class _Writer:
             mtype = "matte"
             ps.append('"color Kd" [0.5 0.5 0.5]')
         self.directive(f'MakeNamedMaterial "{name}"', [f'"string type" ["{mtype}"]'] + ps)
+
+    def kept_param(self, mtype: str, key: str, values) -> str:
+        """A parameter of a material kept in LuxRender's vocabulary; a texture
+        it names is written under the name this writer gave it (a float and
+        a colour texture of one name get two names here)."""
+        ptype, name = key.split(" ", 1)
+        if ptype == "texture" and values:
+            kind = shared.texture_kind(mtype, name)
+            tex_key = shared.texture_key(values[0], kind, self.scene.textures)
+            tex = self.scene.textures.get(tex_key)
+            if tex is not None:
+                native = "float" if tex.kind == "float" else "spectrum"
+                return f'"texture {name}" ["{self.texture_ref(tex_key, kind or native)}"]'
+        return _raw(key, values)
+
+    def luxcore_material(self, m: M.Unknown, what: str) -> list[str]:
+        """The parameters of a LuxCore material LuxRender v1 shares
+        (glossycoating, glossytranslucent, carpaint, cloth, velvet), translated
+        exactly (luxcore_materials.py), every one explicit."""
+        rows, notes = shared.from_luxcore(m.type, m.params)
+        for message in notes:
+            self.note("dropped", f"{what} (LuxCore {m.type}): {message}")
+        ps = []
+        for kind, name, v in ((k, n, v) for n, k, v in rows):
+            if kind == "string":
+                if v:
+                    ps.append(f'"string {name}" ["{v}"]')
+            elif kind == "bool":
+                ps.append(f'"bool {name}" ["{"true" if v else "false"}"]')
+            else:
+                ps.append(self.param(name, v, "float" if kind == "float" else "spectrum", what))
+        return ps
 
     def conductor(self, name: str, m: M.Conductor, what: str):
         rough = self.roughness(m.roughness, what)

@@ -41,6 +41,7 @@ from ...scene.spectra import (RGB, Blackbody, NamedSpectrum, SampledSpectrum, bl
                                blackbody_rgb, sampled_luminance)
 from ..pbrt.spectra_data import GLASS_ETA, METAL_RGB
 from .sky import SKY06_TO_CANONICAL, SUN06_TO_CANONICAL
+from .envsum import canonical_equirect, sum_environments, summable
 
 # Mitsuba light space -> canonical (pbrt) light space for environment maps
 # (FORMAT-FACTS "Environment maps": p = (-m.z, m.x, m.y)); Mitsuba to_world = T . A.
@@ -412,10 +413,14 @@ class _Writer:
                     return el, False
             smooth = m.roughness.is_smooth
             el = self.plugin("bsdf", "plastic" if smooth else "roughplastic")
-            if m.model != "mitsuba-plastic":
-                self.note("approximated", f"{what}: a {m.model} coated diffuse is written as Mitsuba's "
-                          f"{'plastic' if smooth else 'roughplastic'}", "note")
-            el.add(v("diffuse_reflectance", m.diffuse), self.ior("int_ior", m.eta, what),
+            # Mitsuba's diffuse albedo is not the source model's (passes/coated.py):
+            # the reflectance that gives the source's albedo is written.
+            from ...passes import coated
+            diffuse, why = coated.written_diffuse(m, "mitsuba-plastic")
+            if why:
+                self.note("approximated", f"{what}: written as Mitsuba's {'plastic' if smooth else 'roughplastic'}; "
+                          f"{why}", "note")
+            el.add(v("diffuse_reflectance", diffuse), self.ior("int_ior", m.eta, what),
                    self.prop("float", "ext_ior", 1.0))
             if not _is_one(m.specular):
                 el.add(v("specular_reflectance", m.specular))
@@ -438,6 +443,11 @@ class _Writer:
                 self.note("approximated", f"{what}: a textured coat thickness is written as 1")
             el.add(self.prop("float", "thickness", self.resolve(m.thickness)
                              if isinstance(self.resolve(m.thickness), (int, float)) else 1.0))
+            if self.scene.source_format == "pbrt-v4" and isinstance(self.resolve(m.thickness), (int, float)):
+                # pbrt-v4 attenuates each crossing by exp(-thickness/|cos|) (bxdfs.h
+                # LayeredBxDF Tr); 0.6 by exp(-sigmaA thickness (1/|cos_i| + 1/|cos_o|)):
+                # the same with sigmaA 1.
+                el.add(self.value("sigma_a", 1.0))
             if rough:
                 self.roughness(el, m.interface_roughness, what, textures_ok=True, anisotropic_ok=False)
             for fld in ("albedo", "g"):
@@ -448,18 +458,9 @@ class _Writer:
             el.add(self.bsdf_core(base)[0])
             return el, False
         if isinstance(m, M.CoatedConductor):
-            self.note("approximated", f"{what}: Mitsuba 3 has no coating; a coated conductor is written as its "
-                      f"{'rough' if not m.conductor_roughness.is_smooth else ''}conductor without its coat")
-            base = M.Conductor(name=m.name, eta=m.conductor_eta, k=m.conductor_k, reflectance=m.reflectance,
-                               roughness=m.conductor_roughness)
-            return self.bsdf_core(base)
+            return self.coated_conductor_v3(m), False
         if isinstance(m, M.DiffuseTransmission):
-            if self.v3:
-                self.note("approximated", f"{what}: Mitsuba 3 has no diffuse transmission; written as diffuse "
-                          "(its reflectance)")
-                return self.plugin("bsdf", "diffuse").add(v("reflectance", _mul_values(m.reflectance, m.scale))), False
-            self.note("approximated", f"{what}: written as Mitsuba 0.6 difftrans, which has no reflection")
-            return self.plugin("bsdf", "difftrans").add(v("transmittance", _mul_values(m.transmittance, m.scale))), True
+            return self.diffuse_transmission(m), True
         if isinstance(m, M.Mix):
             a, b = m.materials
             # blendbsdf: weight 1 selects the second nested bsdf, as the canonical amount does.
@@ -505,6 +506,107 @@ class _Writer:
         src = m.source_format if isinstance(m, M.Unknown) else ""
         self.note("approximated", f"{what} ({src} '{kind}') has no {self.version} equivalent; written as diffuse")
         return self.plugin("bsdf", "diffuse").add(self.prop("float", "reflectance", 0.5)), False
+
+    def coated_conductor_v3(self, m: M.CoatedConductor) -> El:
+        """Mitsuba 3 has no coating plugin (mitsuba3 src/bsdfs/): the coated
+        conductor becomes a conductor whose normal-incidence reflectance is
+        the whole stack's (`_coated_conductor_k`: same eta, k solved), with
+        the conductor's roughness. Measured against the smooth layered stack
+        (the adding equation pbrt-v4's LayeredBxDF sums, bxdfs.h) on a
+        sphere under a white sky, gold, copper, silver, aluminium: within
+        0.4-1% per pixel, where the bare conductor is 4-11% too bright and
+        principled (metallic + clearcoat) 7-15% (tests/test_mitsuba_gaps.py).
+        Lost: the coat's own highlight shape (its roughness) and a
+        scattering medium in the layer."""
+        what = f"material '{m.name}'"
+        if m.reflectance is not None:
+            r = self.resolve(m.reflectance)
+            eta, k = (RGB(1, 1, 1), _rgb_of(_reflectance_k(r))) if isinstance(r, (int, float, RGB)) else (None, None)
+        else:
+            eta, k = (self._metal_rgb(self.resolve(x), part, what)
+                      for x, part in ((m.conductor_eta, "eta"), (m.conductor_k, "k")))
+        coat = self.resolve(m.interface_eta)
+        thickness = self.resolve(m.thickness)
+        base = M.Conductor(name=m.name, roughness=m.conductor_roughness)
+        if eta is None or k is None or not isinstance(coat, (int, float)) or not isinstance(thickness, (int, float)):
+            self.note("approximated", f"{what}: Mitsuba 3 has no coating; a coated conductor with textured or "
+                      "spectral parameters is written as its conductor without its coat")
+            base.eta, base.k, base.reflectance = m.conductor_eta, m.conductor_k, m.reflectance
+            return self.bsdf_core(base)[0]
+        # pbrt-v4 attenuates each crossing of the layer by exp(-thickness/|cos|)
+        # even without a medium (bxdfs.h LayeredBxDF Tr); other sources' thickness
+        # (Mitsuba 0.6 coating) only scales an absorption the model does not hold.
+        crossing = math.exp(-float(thickness)) if self.scene.source_format == "pbrt-v4" else 1.0
+        base.eta, base.k = eta, _coated_conductor_k(eta, k, float(coat), crossing)
+        self.note("approximated", f"{what}: Mitsuba 3 has no coating; the coated conductor is written as a "
+                  "conductor with the coated stack's normal-incidence reflectance (k "
+                  f"{tuple(round(c, 4) for c in base.k.as_tuple())}); the coat's own highlight"
+                  f"{' and its roughness' if not m.interface_roughness.is_smooth else ''} are lost")
+        for fld in ("albedo", "g"):
+            if not _is_zero(getattr(m, fld)):
+                self.note("dropped", f"{what}: the coat's medium {fld} has no Mitsuba equivalent")
+        return self.bsdf_core(base)[0]
+
+    def _metal_rgb(self, value, part: str, what: str) -> RGB | None:
+        """An eta or k as RGB (named metals through their RGB values); None for a texture."""
+        if isinstance(value, NamedSpectrum):
+            metal = value.name.split("-")[1] if value.name.startswith("metal-") else None
+            data = METAL_RGB.get(metal) if metal else None
+            return RGB(*data[0 if part == "eta" else 1]) if data else None
+        if value is None:
+            return _rgb_of(0.0 if part == "eta" else 1.0)
+        return _rgb_of(value)
+
+    def diffuse_transmission(self, m: M.DiffuseTransmission) -> El:
+        """Lambertian reflection R plus Lambertian transmission T, both sides.
+
+        Mitsuba 3 has no difftrans, but principledthin (mitsuba3
+        src/bsdfs/principledthin.cpp) without spec_trans and with diff_trans
+        2 is exactly Lambertian transmission of base_color, on both sides
+        (its reflection lobe, Burley's diffuse, is off at diff_trans 2; used
+        for reflection it renders 24% darker than pbrt's Lambertian with a
+        light at grazing, measured). So: blendbsdf ((1 - weight) first +
+        weight second, mitsuba3 src/bsdfs/blendbsdf.cpp) of a two-sided
+        diffuse and that principledthin, both of colour R + T, weight
+        T / (R + T): exact when the split is the same in every channel
+        (blendbsdf's weight is a float). Mitsuba 0.6: the same blend with
+        difftrans (0.6 src/bsdfs/blend.cpp, difftrans.cpp)."""
+        what = f"material '{m.name}'"
+        r = self.resolve(_mul_values(m.reflectance, m.scale))
+        t = self.resolve(_mul_values(m.transmittance, m.scale))
+        constant = isinstance(r, (int, float, RGB)) and isinstance(t, (int, float, RGB))
+        if constant:
+            rr, tt = _rgb_of(r), _rgb_of(t)
+            total = RGB(rr.r + tt.r, rr.g + tt.g, rr.b + tt.b)
+            sum_all = sum(total.as_tuple())
+            split = sum(tt.as_tuple()) / sum_all if sum_all > 0 else 0.0
+            per_channel = [b / a if a > 0 else split for a, b in zip(total.as_tuple(), tt.as_tuple())]
+            if max(per_channel) - min(per_channel) > 1e-6:
+                self.note("approximated", f"{what}: the reflected/transmitted split differs by channel "
+                          f"({', '.join(fmt(x) for x in per_channel)}); Mitsuba takes one split: {fmt(split)}")
+            if max(total.as_tuple()) > 1:
+                self.note("approximated", f"{what}: reflectance + transmittance {total.as_tuple()} above 1 is "
+                          "clamped to 1 (Mitsuba's colours are reflectances)")
+                total = RGB(*(min(c, 1.0) for c in total.as_tuple()))
+            colour = total if not total.r == total.g == total.b else total.r
+        else:
+            # A texture: one of the two is written as the colour, an even split.
+            colour = t if isinstance(t, T.TextureRef) else r
+            split = 0.5
+            self.note("approximated", f"{what}: textured reflectance/transmittance: '{getattr(colour, 'name', '')}' "
+                      "is written as the colour of both lobes with an even split")
+        if self.v3:
+            self.note("approximated", f"{what}: Mitsuba 3 has no diffuse transmission plugin; written as a blend of "
+                      "diffuse and principledthin (its Lambertian transmission lobe only)", "note")
+            transmit = self.plugin("bsdf", "principledthin").add(
+                self.value("base_color", colour), self.prop("float", "diff_trans", 2.0))
+        else:
+            transmit = self.plugin("bsdf", "difftrans").add(self.value("transmittance", colour))
+        reflect = self.plugin("bsdf", "twosided").add(self.plugin("bsdf", "diffuse").add(
+            self.value("reflectance", colour)))
+        if split >= 1.0:
+            return transmit
+        return self.plugin("bsdf", "blendbsdf").add(self.prop("float", "weight", split), reflect, transmit)
 
     def hair(self, m: M.Hair) -> tuple[El, bool]:
         """Mitsuba 3 hair (src/bsdfs/hair.cpp, pbrt's model; names in
@@ -559,7 +661,8 @@ class _Writer:
         for eta 1.5). The exact sum as a blendbsdf: (1 - w) diffuse(Kd / (1 - w))
         + w roughconductor(Ks / w), the conductor with eta 1/1.5, k 0 being
         pbrt-v3's FresnelDielectric(1.5, 1) reflection. None when Kd or Ks is
-        a texture (no scale texture in Mitsuba 3) or eta is not 1.5."""
+        a texture (no scale texture in Mitsuba 3), eta is not 1.5, or
+        max Kd + max Ks > 1 (Kd / (1 - w) above 1)."""
         kd, ks = self.resolve(m.diffuse), self.resolve(m.specular)
         if not (isinstance(kd, (int, float, RGB)) and isinstance(ks, (int, float, RGB))):
             return None
@@ -568,6 +671,10 @@ class _Writer:
         kd_max, ks_max = max(_rgb_of(kd).as_tuple()), max(_rgb_of(ks).as_tuple())
         if ks_max <= 0:
             return self.plugin("bsdf", "diffuse").add(self.value("reflectance", kd))
+        if kd_max + ks_max > 1:
+            # Kd / (1 - w) would exceed 1, which Mitsuba 3 rejects: the
+            # caller writes a roughplastic of the same diffuse albedo instead
+            return None
         w = ks_max / (kd_max + ks_max)
         spec = self.plugin("bsdf", "roughconductor").add(self.prop("float", "eta", 1 / 1.5), self.prop("float", "k", 0.0))
         self.roughness(spec, m.roughness, f"material '{m.name}'")
@@ -923,7 +1030,7 @@ class _Writer:
                 f.name: getattr(s, f.name) for f in dataclasses.fields(S.Shape)})
             self.note("approximated", f"{what}: an inside-out cube is written as a mesh (its uv layout is "
                       "not Mitsuba's cube's)", "note")
-        m = np.asarray(s.transform, dtype=np.float64)
+        m = self.mid_shutter(s)
         flip = s.reverse_orientation
         swap_media = False
         if isinstance(s, S.SubdivisionSurface):
@@ -1008,7 +1115,8 @@ class _Writer:
         if flip:
             el.add(self.prop("boolean", "flip_normals", True))
         if s.transform_end is not None and not np.array_equal(s.transform_end, s.transform):
-            self.note("dropped", f"{what}: motion blur is not written (the start transform is used)")
+            self.note("approximated", f"{what}: motion blur is not written (Mitsuba 3 has no moving shapes); "
+                      "the shape is written at its mid-shutter transform")
         material = s.material
         if material is not None:
             bsdf_ref = El("ref", {"id": self.ref(material)})
@@ -1031,6 +1139,22 @@ class _Writer:
             if outside:
                 el.add(El("ref", {"name": "exterior", "id": self.uid("medium", outside)}))
         return el
+
+    def mid_shutter(self, s: S.Shape | S.Instance) -> np.ndarray:
+        """The shape's (or instance's) object-to-world at the middle of the shutter.
+
+        Mitsuba 3.9 shapes have one static `to_world` (mitsuba3
+        src/render/shape.cpp reads it as a plain transform; only sensors
+        take shutter times, and their rays get a time no shape uses). The
+        time average of a motion is closer to pbrt's blurred image than its
+        start (measured: tests/test_render_gaps.py)."""
+        m = np.asarray(s.transform, dtype=np.float64)
+        if s.transform_end is None or np.array_equal(s.transform_end, s.transform):
+            return m
+        from ...passes.motion import interpolate_transform, mid_shutter_fraction
+        c = self.scene.options.camera
+        f = mid_shutter_fraction((c.shutter_open, c.shutter_close), self.scene.options.transform_times)
+        return interpolate_transform(m, np.asarray(s.transform_end, dtype=np.float64), f)
 
     def curves(self, s: S.Curves, m: np.ndarray, what: str) -> El:
         """Mitsuba 3: `bsplinecurve`, uniform cubic b-splines with a radius per
@@ -1168,9 +1292,52 @@ class _Writer:
             return self.sunsky(None, light)
         if isinstance(light, L.ProjectionLight) and self.v3:
             return self.projector(light, scale)
+        if isinstance(light, L.GoniometricLight):
+            point = self.goniometric_as_point(light)
+            return None if point is None else self.light(point)
         kind = light.type if isinstance(light, L.UnknownLight) else type(light).__name__
         self.note("dropped", f"light '{kind}' has no {self.version} emitter; not written")
         return None
+
+    def goniometric_as_point(self, light: L.GoniometricLight) -> L.PointLight | None:
+        """Mitsuba has no goniometric emitter (mitsuba3 src/emitters/, 0.6
+        src/emitters/): a point light of the map's mean intensity. pbrt-v3
+        src/lights/goniometric.cpp: I(w) = I * scale * image(phi/2pi,
+        theta/pi) about light-space +y, an equirect lookup (rows at their
+        centres), so the mean over directions is the map's solid-angle-weighted
+        mean (assets/envmap.py env_power / 4 pi); pbrt-v4 reads a square
+        equal-area map, whose texels all weigh the same, as one channel
+        (src/pbrt/lights.cpp GoniometricLight::Create). The total power is kept; its angular profile is lost. A
+        power given instead of a magnitude is a point light's (total power)."""
+        from ...assets.envmap import env_power
+        from ...assets.images import read_image
+        from ...passes.textures import EIGHT_BIT_EXTS, decode
+        what = f"goniometric light '{light.name}'" if light.name else "a goniometric light"
+        src = light.filename if os.path.isabs(light.filename) else os.path.join(self.scene.base_dir, light.filename)
+        if not light.filename or not os.path.exists(src):
+            self.note("missing-file", f"{what}: image '{light.filename}' does not exist; not written")
+            return None
+        img = np.asarray(read_image(src), dtype=np.float64)
+        if os.path.splitext(src)[1].lower() in EIGHT_BIT_EXTS:  # pbrt-v3 ReadImage decodes 8-bit sRGB
+            img = decode(img, "srgb")
+        img = img[..., None].repeat(3, -1) if img.ndim == 2 else img[..., :3]
+        square = self.scene.source_format == "pbrt-v4" and img.shape[0] == img.shape[1]
+        mean = env_power(img, "equal-area" if square else "equirect") / (4.0 * math.pi)
+        if square:  # pbrt-v4 keeps one channel, the average of R, G and B (lights.cpp)
+            mean = np.full(3, mean.mean())
+        rgb = RGB(*(float(c) for c in mean))
+        intensity, scale = self.resolve(light.intensity), light.scale
+        if isinstance(intensity, (int, float, RGB)):
+            intensity = _mul(intensity, rgb)
+        else:
+            scale *= rgb.luminance()
+            if not rgb.r == rgb.g == rgb.b:
+                self.note("approximated", f"{what}: the map's colour is dropped from a spectral intensity")
+        self.note("approximated", f"{what} written as a point light of the map's mean intensity "
+                  f"{tuple(round(c, 6) for c in rgb.as_tuple())} (times its intensity): the angular profile of "
+                  f"'{light.filename}' is lost (Mitsuba has no goniometric emitter)")
+        return L.PointLight(name=light.name, transform=light.transform, scale=scale, power=light.power,
+                            medium=light.medium, intensity=intensity)
 
     def projector(self, light: L.ProjectionLight, scale: float) -> El | None:
         """A pbrt projection light as Mitsuba 3's projector, exactly: the
@@ -1312,30 +1479,22 @@ class _Writer:
 
     def envmap(self, light: L.EnvironmentLight) -> str:
         from ...assets import envmap as EM
-        from ...assets.images import read_image, write_image
+        from ...assets.images import write_image
         if light.filename is None and light.image is not None:  # a baked sky (passes/sky.py), canonical equirect
             conv = np.asarray(light.image, dtype=np.float32)
             if light.mapping != "equirect":
                 conv = EM.equal_area_to_equirect(conv)
             if self.v3:
                 conv = EM.equirect_to_mitsuba3(conv)
-            rel = self.out.unique("textures/sky.exr")
+            rel = self.out.unique(f"textures/{_file_stem(light.image_name or 'sky')}.exr")
             write_image(self.out.path(rel), conv)
             return rel
         if light.mapping == "equirect" and light.rows == ("poles" if self.v3 else "centers"):
             return self.asset(light.filename)
-        from ...passes.textures import EIGHT_BIT_EXTS, decode
-        src = light.filename if os.path.isabs(light.filename) else os.path.join(self.scene.base_dir, light.filename)
-        if not os.path.exists(src):
+        conv = canonical_equirect(light, self.scene.base_dir)  # linear: the EXR written below is linear
+        if conv is None:
             self.note("missing-file", f"environment map '{light.filename}' does not exist; not converted")
             return light.filename
-        conv = read_image(src)
-        if os.path.splitext(src)[1].lower() in EIGHT_BIT_EXTS:  # the EXR written below is linear
-            conv = decode(conv, light.encoding).astype(np.float32)
-        if light.mapping != "equirect":
-            conv = EM.equal_area_to_equirect(conv)
-        elif light.rows == "poles":
-            conv = EM.mitsuba3_to_equirect(conv)
         if self.v3:  # Mitsuba 3 reads row j at theta = pi j/(h-1), pbrt at pi (j+0.5)/h (assets/envmap.py)
             conv = EM.equirect_to_mitsuba3(conv)
         stem = os.path.splitext(os.path.basename(light.filename))[0]
@@ -1729,9 +1888,10 @@ class _Writer:
             root.add(self.shape(s, False))
         for inst in sc.instances:
             if inst.transform_end is not None and not np.array_equal(inst.transform, inst.transform_end):
-                self.note("dropped", f"instance of '{inst.group}': motion blur is not written")
+                self.note("approximated", f"instance of '{inst.group}': motion blur is not written (Mitsuba 3 "
+                          "has no moving shapes); the instance is written at its mid-shutter transform")
             root.add(self.plugin("shape", "instance").add(El("ref", {"id": self.uid("group", inst.group)}),
-                                                         self.transform("to_world", inst.transform)))
+                                                         self.transform("to_world", self.mid_shutter(inst))))
         head = f"<!-- Converted by sceneport from {sc.source_format or 'the canonical model'} to {self.version} -->"
         return '<?xml version="1.0" encoding="utf-8"?>\n' + head + "\n" + "\n".join(root.render()) + "\n"
 
@@ -1901,6 +2061,24 @@ def _reflectance_k(r):
     return RGB(one(r.r), one(r.g), one(r.b))
 
 
+def _coated_conductor_k(eta: RGB, k: RGB, coat: float, crossing: float) -> RGB:
+    """Per channel, the k that gives a conductor of index `eta` in air the
+    normal-incidence reflectance of the same conductor under a smooth coat of
+    index `coat` (the adding equation of two smooth interfaces: R = r + (1 -
+    r)^2 R_m A^2 / (1 - r R_m A^2), r the coat's Fresnel, R_m the metal's
+    against index `coat`, A = `crossing` the transmittance of one crossing of
+    the layer). When even k = 0 is too bright for that eta (k^2 < 0), k = 0
+    is written, the closest that eta gets."""
+    from ...assets.spectra import normal_reflectance
+    n, kk = np.array(eta.as_tuple()), np.array(k.as_tuple())
+    r = ((coat - 1) / (coat + 1)) ** 2
+    r_m = normal_reflectance(n / coat, kk / coat)
+    a2 = crossing * crossing
+    total = r + (1 - r) ** 2 * r_m * a2 / (1 - r * r_m * a2)
+    k2 = (total * (n + 1) ** 2 - (n - 1) ** 2) / (1 - total)
+    return RGB(*(float(x) for x in np.sqrt(np.maximum(k2, 0.0))))
+
+
 def _file_stem(name: str) -> str:
     """`name` as a file name: letters, digits, '-', '_' and '.' kept."""
     return "".join(c if c.isalnum() or c in "-_." else "_" for c in name).strip(".") or "medium"
@@ -1935,6 +2113,16 @@ def write(scene: Scene, out: Output, version: str, diagnostics: Diagnostics, mai
         # (an envmap and a directional light; passes/sky.py), Hosek-Wilkie stays sunsky.
         from ...passes.sky import bake_sky_lights
         scene = bake_sky_lights(scene, diagnostics, target=version, models=("preetham",))
+    if (any(isinstance(x, L.EnvironmentLight) for x in scene.lights)
+            and any(isinstance(x, (L.SunLight, L.SkyLight)) for x in scene.lights)):
+        # A sky beside another environment: Mitsuba takes one environment
+        # emitter, so the sky is baked into a map (and its sun into a
+        # directional light) that `_one_environment` sums with the others.
+        from ...passes.sky import bake_sky_lights
+        diagnostics.add("approximated", "sun and sky baked into an environment map and a directional light, to be "
+                        "summed with the scene's other environment light (Mitsuba takes one environment emitter)",
+                        severity="note", formats=(scene.source_format, version))
+        scene = bake_sky_lights(scene, diagnostics, target=version)
     scene = _one_environment(scene, diagnostics, version)
     w = _Writer(scene, out, version, diagnostics, main_name)
     text = w.run()
@@ -1974,10 +2162,13 @@ def _one_environment(scene: Scene, diagnostics: Diagnostics, version: str) -> Sc
     environments. A sun and a sky of the same direction, turbidity and up
     become one sunsky (Mitsuba 3: both Hosek-Wilkie; 0.6: any, written as its
     Preetham sun and Hosek-Wilkie sky);
-    constant environments are summed (exact); of what remains one is kept,
-    the first in the order sunsky, image map, constant (the one that carries
-    the scene's directional light; a ranking, not a measured power), and
-    the others are reported dropped."""
+    constant environments are summed (exact); an image map with constants or
+    other maps becomes one baked map of their sum (envsum.py; `write` bakes
+    a sky that sits beside another environment first, so it is summed too).
+    Of what remains (a spectral tint, a power or illuminance target, a
+    missing file) one is kept, the first in the order sunsky, image map,
+    constant (the one that carries the scene's directional light; a
+    ranking, not a measured power), and the others are reported dropped."""
     formats = (scene.source_format, version)
     v3 = version == "mitsuba-3"
     lights = list(scene.lights)
@@ -2015,6 +2206,25 @@ def _one_environment(scene: Scene, diagnostics: Diagnostics, version: str) -> Sc
         diagnostics.add("approximated", f"{len(constants)} constant environments summed into one (exact): "
                         "Mitsuba takes one environment emitter", severity="note", formats=formats)
         envs = [x for x in lights if is_env(x)]
+    parts = [x for x in envs if summable(x)]
+    if len(parts) > 1 and any(p.filename or p.image is not None for p in parts):
+        # image + constant or image + image: one baked map of their sum (envsum.py)
+        total, missing = sum_environments(parts, scene.base_dir)
+        if total is not None:
+            used = [p for p in parts if all(p is not m for m in missing)]
+            lights[_index(lights, used[0])] = total
+            for p in used[1:] + missing:
+                del lights[_index(lights, p)]
+            for p in missing:
+                diagnostics.add("missing-file", f"environment map '{p.filename}' does not exist; not written",
+                                formats=formats)
+            names = ", ".join(f"'{p.name or ('image' if p.filename or p.image is not None else 'constant')}'"
+                              for p in used)
+            diagnostics.add("approximated", f"{len(used)} environment lights ({names}) baked into one equirect map "
+                            f"of their sum ({total.image.shape[1]}x{total.image.shape[0]}, in the first map's frame, "
+                            "each part's power kept): Mitsuba takes one environment emitter",
+                            severity="note", formats=formats)
+            envs = [x for x in lights if is_env(x)]
 
     def rank(x):
         if isinstance(x, (_SunSky, L.SunLight, L.SkyLight)):

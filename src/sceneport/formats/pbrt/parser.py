@@ -6,9 +6,14 @@ of their semantics (that is `read.py`'s job). `Include` and `Import` are
 followed here, relative to the folder of the top-level file, as pbrt does.
 
 Speed: numeric arrays (`[ ... ]` without strings or comments) are parsed in
-one call to numpy, which is what makes million-triangle inline meshes cheap;
-the token-by-token path is the fallback that also finds the exact location of a
-bad value.
+one call to numpy, which is what makes million-triangle inline meshes cheap.
+Files of many small statements (hair, instances, material libraries) go
+through `Parser._fast_directive`: a few compiled patterns take a whole
+statement (directive word, arguments, `"type name" value` pairs) without
+per-token objects. Whatever that path does not recognise (escapes, comments
+inside arrays, bad values...) is read again by the token-by-token path, which
+is the one that accepts or rejects and locates every error; the fast path only
+takes what that path would take, with the same values.
 """
 
 from __future__ import annotations
@@ -26,6 +31,20 @@ from ...diagnostics import LineIndex, SceneError, SourceLoc
 _SKIP = re.compile(r"(?:[ \t\r\n\f\v]+|#[^\n]*)*")
 _WORD = re.compile(r'[^\s\[\]"#]+')
 _STRING = re.compile(r'"((?:[^"\\\n]|\\.)*)"')
+# The fast path's patterns (Parser._fast_directive). Each skips blanks and
+# comments first, possessively: backtracking into a long run of blanks after a
+# failed match would be exponential.
+_WS = r"(?:[ \t\r\n\f\v]++|#[^\n]*+)*+"
+_F_WORD = re.compile(_WS + r'([^\s\[\]"#]++)')
+_F_STRING = re.compile(_WS + r'"([^"\\\n]*+)"')
+_F_NUMBERS = re.compile(_WS + r'\[([^\]\["#]*+)\]')
+# "type name", up to its value; then one bracketed string, or one bare string.
+# (A bracketed list is found with str.find, as Tokenizer.read_array does: a
+# pattern scanning a million-number list would be slower.)
+_F_DECL = re.compile(_WS + r'"([^\s"\\]++)[ \t]++([^\s"\\]++)"' + _WS)
+_F_ONE_STRING = re.compile(r'\[' + _WS + r'"([^"\\\n]*+)"' + _WS + r'\]')
+_F_BARE_STRING = re.compile(r'"([^"\\\n]*+)"')
+_F_BARE_WORD = re.compile(r'[^\s\[\]"#]++')
 _ESCAPES = {"n": "\n", "t": "\t", "b": "\b", "f": "\f", "r": "\r", "\\": "\\", "'": "'", '"': '"'}
 
 # Parameter types and the kind of value each holds.
@@ -35,10 +54,12 @@ NUMERIC_TYPES = {
 }
 V3_ONLY_TYPES = {"point", "vector", "color", "xyz"}
 V4_ONLY_TYPES = {"point3", "vector3", "normal3"}
+_MAY_BE_EMPTY = {"integer", "float", "point3", "point", "normal", "normal3", "point2", "vector3", "vector",
+                 "vector2", "string"}
 ALL_TYPES = set(NUMERIC_TYPES) | {"bool", "string", "texture", "spectrum", "blackbody"}
 
 
-@dataclass(eq=False)
+@dataclass(eq=False, slots=True)  # slots: one per parameter of files of many statements
 class Param:
     """One ``"type name" value`` of a directive.
 
@@ -160,7 +181,7 @@ class ParamSet:
         return [p for p in self.params if not p.looked_up]
 
 
-@dataclass
+@dataclass(slots=True)
 class Directive:
     name: str
     args: list
@@ -313,26 +334,183 @@ class Parser:
         lines = LineIndex(path, text)
         tok = Tokenizer(text, lines)
         stack = stack + [path]
+        fast = self._fast_directive
+        pos = 0
         while True:
-            kind, value, off = tok.next()
-            if kind == "eof":
-                return
-            if kind != "word":
-                raise tok.error(f"expected a directive, found {_describe(kind, value)}", off)
-            spec = self.directive_specs.get(value)
-            if spec is None:
-                raise tok.error(f"unknown directive '{value}'", off)
-            d = self._directive(tok, value, spec, off)
-            if value in self.includes:
+            d = fast(text, pos, lines)
+            if d is not None:
+                d, pos = d
+            else:  # the token path: what the fast path does not take, and every error
+                tok.pos, tok._peeked = pos, None
+                kind, value, off = tok.next()
+                if kind == "eof":
+                    return
+                if kind != "word":
+                    raise tok.error(f"expected a directive, found {_describe(kind, value)}", off)
+                spec = self.directive_specs.get(value)
+                if spec is None:
+                    raise tok.error(f"unknown directive '{value}'", off)
+                d = self._directive(tok, value, spec, off)
+                # A parameter list ends on a peeked token: resume before it.
+                pos = tok._peeked[2] if tok._peeked is not None else tok.pos
+            if d.name in self.includes:
                 target = d.args[0]
                 full = target if os.path.isabs(target) else os.path.join(self.base_dir, target)
                 full = os.path.abspath(full)
                 if not os.path.exists(full):
-                    raise SceneError(f"{value}: file not found: '{target}'", lines.loc(d.arg_offsets[0]))
+                    raise SceneError(f"{d.name}: file not found: '{target}'", lines.loc(d.arg_offsets[0]))
                 yield d  # the reader sees the boundary (Import has its own rules)
                 yield from self._file(full, stack, lines.loc(d.arg_offsets[0]))
                 continue
             yield d
+
+    def _fast_directive(self, text: str, pos: int, lines: LineIndex):
+        """(the Directive at `pos`, the offset after it), or None when the
+        statement has anything but plain words, strings without escapes and
+        number lists, or is not valid: the token path then reads it (and
+        raises its error). Values are made exactly as the token path makes
+        them (`_parse_numbers`, `float`, `int`)."""
+        m = _F_WORD.match(text, pos)
+        if m is None:
+            return None
+        name = m.group(1)
+        spec = self.directive_specs.get(name)
+        if spec is None:
+            return None
+        offset = m.start(1)
+        pos = m.end()
+        if not spec:  # AttributeBegin, AttributeEnd...: the most frequent statements
+            return Directive(name, [], ParamSet(), offset, lines, []), pos
+        args, arg_offsets = [], []
+        n = len(spec)
+        i = 0
+        while i < n:
+            kind = spec[i]
+            if kind == "*":
+                break
+            optional = i + 1 < n and spec[i + 1] == "?"
+            if kind == "s":
+                m = _F_STRING.match(text, pos)
+                if m is None:
+                    if optional and not text.startswith('"', _SKIP.match(text, pos).end()):
+                        i += 2
+                        continue
+                    return None
+                args.append(m.group(1))
+                arg_offsets.append(m.start(1) - 1)
+            elif kind == "w":
+                m = _F_WORD.match(text, pos)
+                if m is not None:
+                    arg_offsets.append(m.start(1))
+                else:
+                    m = _F_STRING.match(text, pos)
+                    if m is None:
+                        return None
+                    arg_offsets.append(m.start(1) - 1)
+                args.append(m.group(1))
+            elif kind == "n":
+                m = _F_WORD.match(text, pos)
+                if m is None:
+                    return None
+                try:
+                    args.append(float(m.group(1)))
+                except ValueError:
+                    return None
+                arg_offsets.append(m.start(1))
+            else:  # "N" (16 numbers in brackets) or "A" (any count)
+                m = _F_NUMBERS.match(text, pos)
+                if m is None:
+                    return None
+                segment = m.group(1)
+                if len(segment) >= 512:  # as _parse_numbers: numpy's text parser, on the token path
+                    return None
+                try:
+                    values = [float(x) for x in segment.split()]
+                except ValueError:
+                    return None
+                if kind == "N" and len(values) != 16:
+                    return None
+                args.append(values)
+                arg_offsets.append(m.start(1) - 1)
+            pos = m.end()
+            i += 2 if optional else 1
+        if not spec.endswith("*"):
+            return Directive(name, args, ParamSet(), offset, lines, arg_offsets), pos
+        params = []
+        match = _F_DECL.match
+        while True:
+            m = match(text, pos)
+            if m is None:
+                break
+            ptype, pname = m.groups()
+            decl_offset = m.start(1) - 1
+            pos = m.end()
+            numbers = one_string = bare_string = word = None
+            c = text[pos:pos + 1]
+            if c == "[":
+                end = text.find("]", pos)
+                if end < 0:
+                    return None
+                segment = text[pos + 1:end]
+                if '"' in segment:
+                    v = _F_ONE_STRING.match(text, pos)
+                    if v is None:
+                        return None
+                    one_string, pos = v.group(1), v.end()
+                elif "#" in segment:
+                    return None
+                else:
+                    numbers, pos = segment, end + 1
+            elif c == '"':
+                v = _F_BARE_STRING.match(text, pos)
+                if v is None:
+                    return None
+                bare_string, pos = v.group(1), v.end()
+            else:
+                v = _F_BARE_WORD.match(text, pos)
+                if v is None:
+                    return None
+                word, pos = v.group(0), v.end()
+            numeric = NUMERIC_TYPES.get(ptype)
+            if numeric is not None or ptype == "spectrum" or ptype == "blackbody":
+                dtype = np.int64 if ptype == "integer" else np.float64
+                if numbers is not None:
+                    values = _parse_numbers(numbers, dtype)
+                    if values is None:
+                        return None
+                elif word is not None:
+                    try:
+                        values = np.asarray([int(word) if ptype == "integer" else float(word)], dtype=dtype)
+                    except ValueError:
+                        return None
+                elif ptype == "spectrum":  # a file name or a named spectrum
+                    values = [one_string if one_string is not None else bare_string]
+                else:
+                    return None
+                if numeric is not None and len(values) % numeric:
+                    return None
+            elif ptype == "string" or ptype == "texture":
+                if one_string is not None:
+                    values = [one_string]
+                elif bare_string is not None:
+                    values = [bare_string]
+                else:
+                    return None
+            elif ptype == "bool":
+                words = numbers.split() if numbers is not None else [
+                    one_string if one_string is not None else bare_string if bare_string is not None else word]
+                if not words or any(w != "true" and w != "false" for w in words):
+                    return None
+                values = [w == "true" for w in words]
+            else:
+                return None
+            if len(values) == 0 and ptype not in _MAY_BE_EMPTY:
+                return None
+            params.append(Param(ptype, pname, values, decl_offset, lines))
+        if text.startswith('"', _SKIP.match(text, pos).end()):
+            return None  # a parameter this path does not take
+        self.all_params.extend(params)
+        return Directive(name, args, ParamSet(params), offset, lines, arg_offsets), pos
 
     def _directive(self, tok: Tokenizer, name: str, spec: str, offset: int) -> Directive:
         args, arg_offsets = [], []
@@ -433,8 +611,7 @@ class Parser:
             raise tok.error(f"parameter \"{decl}\": expected a value, found {_describe(k, v)}", off)
         if numeric is not None and len(values) % numeric:
             raise tok.error(f"parameter \"{decl}\": {len(values)} values is not a multiple of {numeric}", decl_off)
-        if len(values) == 0 and ptype not in ("integer", "float", "point3", "point", "normal", "normal3",
-                                              "point2", "vector3", "vector", "vector2", "string"):
+        if len(values) == 0 and ptype not in _MAY_BE_EMPTY:
             raise tok.error(f"parameter \"{decl}\": no values", decl_off)
         return values
 

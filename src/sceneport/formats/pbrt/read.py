@@ -28,7 +28,7 @@ from ...scene.spectra import (RGB, Blackbody, NamedSpectrum, SampledSpectrum, bl
                                sampled_luminance)
 from . import transforms as X
 from .parser import V3_ONLY_TYPES, V4_ONLY_DIRECTIVES, V4_ONLY_TYPES, Directive, Param, ParamSet, Parser
-from .scene_api import DirectiveReader, keep_rest, plain, quadric, report_unused, tri_indices, window
+from .scene_api import DirectiveReader, keep_rest, paused_gc, plain, quadric, report_unused, tri_indices, window
 from .spectra_data import NAMED_SPECTRA
 
 V4_MATERIALS = {"diffuse", "coateddiffuse", "coatedconductor", "conductor", "dielectric",
@@ -48,24 +48,29 @@ def detect_version(directives: list[Directive]) -> str:
     """'pbrt-v4' or 'pbrt-v3' from what only one version has."""
     v3 = v4 = 0
     has_world_end = False
-    for d in directives:
-        if d.name in V4_ONLY_DIRECTIVES:
+    for d in directives:  # once per directive: kept lean for files of many statements
+        name, args = d.name, d.args
+        if name in V4_ONLY_DIRECTIVES:
             v4 += 3
-        elif d.name == "WorldEnd":
+        elif name == "WorldEnd":
             has_world_end = True
-        elif d.name == "Texture" and len(d.args) > 1:
-            v4 += d.args[1] == "spectrum"
-            v3 += d.args[1] == "color"
-        if d.args and isinstance(d.args[0], str):
-            v4 += d.args[0] in V4_NAMES.get(d.name, ())
-            v3 += d.args[0] in V3_NAMES.get(d.name, ())
-        mtype = d.args[0] if d.name == "Material" and d.args else None
-        for p in d.params:
+        elif name == "Texture" and len(args) > 1:
+            v4 += args[1] == "spectrum"
+            v3 += args[1] == "color"
+        mtype = None
+        if args:
+            a0 = args[0]
+            if isinstance(a0, str):
+                v4 += a0 in V4_NAMES.get(name, ())
+                v3 += a0 in V3_NAMES.get(name, ())
+                if name == "Material":
+                    mtype = a0
+        for p in d.params.params:
             if p.type in V4_ONLY_TYPES:
                 v4 += 1
             elif p.type in V3_ONLY_TYPES:
                 v3 += 1
-            if d.name == "MakeNamedMaterial" and p.name == "type" and p.type == "string":
+            if name == "MakeNamedMaterial" and p.name == "type" and p.type == "string":
                 mtype = p.values[0]
         if mtype is not None:
             v4 += mtype in V4_MATERIALS
@@ -117,7 +122,10 @@ class _GState:
     color_space: str = "srgb"
 
     def copy(self) -> "_GState":
-        return replace(self, ctm=[m.copy() for m in self.ctm], attributes=dict(self.attributes))
+        # The CTM arrays are never changed in place (_apply and _set replace
+        # them), so a copy of the list is a copy of the state.
+        return _GState(list(self.ctm), self.active, self.reverse, self.material, self.area_light, self.inside,
+                       self.outside, dict(self.attributes), self.color_space)
 
 
 class _Reader(DirectiveReader):
@@ -128,7 +136,8 @@ class _Reader(DirectiveReader):
         self.format_name = version
         self.scene = Scene(base_dir=os.path.dirname(os.path.abspath(path)), source_format=version)
         self._version_defaults()
-        self.gs = _GState(ctm=[np.eye(4), np.eye(4)])
+        identity = np.eye(4)
+        self.gs = _GState(ctm=[identity, identity])  # one array while there is no motion (_apply)
         self.spd_cache: dict[str, SampledSpectrum] = {}
         self._curve_run: dict | None = None  # the curves being gathered into one Curves (_curve)
 
@@ -151,11 +160,18 @@ class _Reader(DirectiveReader):
     # ----------------------------------------------------------------- helpers
 
     def _apply(self, m: np.ndarray):
+        ctm = self.gs.ctm
+        if ctm[0] is ctm[1] and self.gs.active == (True, True):  # no motion: one product, shared
+            ctm[0] = ctm[1] = ctm[0] @ m
+            return
         for i in (0, 1):
             if self.gs.active[i]:
-                self.gs.ctm[i] = self.gs.ctm[i] @ m
+                ctm[i] = ctm[i] @ m
 
     def _set(self, m: np.ndarray):
+        if self.gs.active == (True, True):
+            self.gs.ctm[0] = self.gs.ctm[1] = m.copy()  # shared: never changed in place
+            return
         for i in (0, 1):
             if self.gs.active[i]:
                 self.gs.ctm[i] = m.copy()
@@ -290,7 +306,12 @@ class _Reader(DirectiveReader):
             return M.CoatedDiffuse(**base, diffuse=v(ps, "Kd", 0.25), specular=v(ps, "Ks", 0.25), eta=1.5,
                                    roughness=self.roughness(ps, 0.1), thickness=0.0, model="pbrt-v3-plastic")
         if mtype == "substrate":
-            return M.CoatedDiffuse(**base, diffuse=v(ps, "Kd", 0.5), specular=v(ps, "Ks", 0.5), eta=1.5,
+            # FresnelBlend's Rs (Ks) is the coat's normal-incidence reflectance:
+            # canonically an eta with a specular ratio (luxcore/semantics.py coat_from_ks)
+            from ..luxcore.semantics import coat_from_ks
+            ks = v(ps, "Ks", 0.5)
+            eta, spec = coat_from_ks(ks) if isinstance(ks, (int, float, RGB)) else (1.5, ks)
+            return M.CoatedDiffuse(**base, diffuse=v(ps, "Kd", 0.5), specular=spec, eta=eta,
                                    roughness=self.roughness(ps, 0.1), thickness=0.0, model="ashikhmin-shirley")
         if mtype == "uber":
             kr, kt, opacity = v(ps, "Kr", 0.0), v(ps, "Kt", 0.0), v(ps, "opacity", 1.0)
@@ -564,7 +585,7 @@ class _Reader(DirectiveReader):
             to = ps.point3("to", np.array([0.0, 0.0, 1.0]))
             light = L.SpotLight(transform=m @ X.translate(*frm) @ X.rotate_z_to(to - frm),
                                 intensity=self._tint(i, sc_factor), scale=sc * s, power=self._power(ps),
-                                cone_angle=ps.float("coneangle", 30.0), cone_delta=ps.float("conedelta", 5.0),
+                                cone_angle=ps.float("coneangle", 30.0), cone_delta=ps.float("conedeltaangle", 5.0),
                                 falloff="smoothstep" if self.v4 else "quartic", **common)
         elif ltype == "distant":
             e, s = spec("L")
@@ -1211,11 +1232,12 @@ def read(path: str, version: str | None = None, diagnostics: Diagnostics | None 
     'pbrt-v4'; None detects it from the content."""
     diags = diagnostics if diagnostics is not None else Diagnostics()
     parser = Parser(path)
-    directives = list(parser.directives())
-    if version is None:
-        version = detect_version(directives)
-    reader = _Reader(path, version, diags)
-    scene = reader.run(directives)
+    with paused_gc():
+        directives = list(parser.directives())
+        if version is None:
+            version = detect_version(directives)
+        reader = _Reader(path, version, diags)
+        scene = reader.run(directives)
     scene.source_files[:0] = parser.files
     report_unused(parser, diags, version, version)
     scene.diagnostics = diags

@@ -14,6 +14,8 @@ graphics state with `ctm`, `reverse`, `material`, and `copy()`), and defines
 
 from __future__ import annotations
 
+import contextlib
+import gc
 import os
 
 import numpy as np
@@ -51,7 +53,9 @@ class DirectiveReader:
     def _transforms(self):
         """(start, end) object-to-world; end is None when it equals start."""
         m0, m1 = self.gs.ctm
-        return m0.copy(), (None if np.array_equal(m0, m1) else m1.copy())
+        # `is` first: readers share one array for both when no motion is
+        # given; (==).all() is np.array_equal for two 4x4 arrays, cheaper.
+        return m0.copy(), (None if m0 is m1 or (m0 == m1).all() else m1.copy())
 
     def _resolve(self, filename: str) -> str:
         return filename if os.path.isabs(filename) else os.path.join(self.scene.base_dir, filename)
@@ -95,8 +99,12 @@ class DirectiveReader:
     # ------------------------------------------------------------ the driver
 
     def run(self, directives: list[Directive]):
+        handlers: dict = {}  # directive name -> bound handler, looked up once per name
         for d in directives:
-            getattr(self, "_d_" + d.name)(d)
+            handler = handlers.get(d.name)
+            if handler is None:
+                handler = handlers[d.name] = getattr(self, "_d_" + d.name)
+            handler(d)
         self._check_closed()
         self._finish()
         return self.scene
@@ -123,7 +131,8 @@ class DirectiveReader:
             raise SceneError("WorldBegin inside the world block", d.loc)
         self.in_world = True
         self.named_cs["world"] = [np.eye(4), np.eye(4)]
-        self.gs.ctm = [np.eye(4), np.eye(4)]
+        identity = np.eye(4)
+        self.gs.ctm = [identity, identity]  # one array while there is no motion (see the readers' _apply)
 
     def _d_AttributeBegin(self, d):
         self.stack.append(("Attribute", self.gs.copy(), d))
@@ -245,6 +254,21 @@ class DirectiveReader:
             raise SceneError(f"ObjectInstance: object \"{name}\" is not defined", d.loc)
         m0, m1 = self._transforms()
         self.scene.instances.append(S.Instance(name, m0, transform_end=m1))
+
+
+@contextlib.contextmanager
+def paused_gc():
+    """The cyclic garbage collector off while a reader builds its hundreds of
+    thousands of small objects (directives, parameters, shapes), none of them
+    garbage yet: each collection would walk them all again, a third of the
+    parse time of a file of many statements. Restored afterwards."""
+    was_enabled = gc.isenabled()
+    gc.disable()
+    try:
+        yield
+    finally:
+        if was_enabled:
+            gc.enable()
 
 
 def quadric(stype: str, ps: ParamSet, common: dict) -> S.Shape | None:

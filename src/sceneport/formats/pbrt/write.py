@@ -231,7 +231,13 @@ class _Writer:
                 if not _is_one(m.specular):
                     self.note("approximated", f"material '{m.name}': pbrt-v4 coateddiffuse has no specular scale "
                               f"(Ks); the coat is a physical dielectric", "note")
-                ps += [v("reflectance", m.diffuse)[0], self._eta("eta", m.eta)]
+                # another model's albedo: the reflectance that gives it in pbrt-v4's
+                # layers (passes/coated.py), the inverse of the other writers' rule
+                from ...passes import coated
+                reflectance, why = coated.written_diffuse(m, "layered")
+                if why:
+                    self.note("approximated", f"material '{m.name}': written as coateddiffuse; {why}", "note")
+                ps += [v("reflectance", reflectance)[0], self._eta("eta", m.eta)]
                 ps += self.roughness(m.roughness)
                 ps.append(v("thickness", m.thickness if m.model == "layered" else 0.01, kind="float")[0])
                 if not _is_zero(m.albedo):
@@ -244,7 +250,10 @@ class _Writer:
                     ps.append(f'"integer nsamples" [ {m.n_samples} ]')
                 return "coateddiffuse", ps
             if m.model == "ashikhmin-shirley":
-                return "substrate", ps + [v("Kd", m.diffuse)[0], v("Ks", m.specular)[0]] + self.roughness(m.roughness)
+                from ..luxcore.semantics import ks_from_coat
+                ks = ks_from_coat(m.eta, m.specular) if isinstance(m.eta, (int, float)) and \
+                    isinstance(m.specular, (int, float, RGB)) else m.specular
+                return "substrate", ps + [v("Kd", m.diffuse)[0], v("Ks", ks)[0]] + self.roughness(m.roughness)
             if m.model == "pbrt-v3-uber":
                 ps += [v("Kd", m.diffuse)[0], v("Ks", m.specular)[0], self._uber_eta(m)]
                 return "uber", ps + self.roughness(m.roughness)
@@ -787,7 +796,7 @@ class _Writer:
             ltype = "spot"
             s, f = self.spectrum("I", light.intensity, light=True)
             ps += [s, f'"{pt} from" [ 0 0 0 ]', f'"{pt} to" [ 0 0 1 ]',
-                   f'"float coneangle" [ {fmt(light.cone_angle)} ]', f'"float conedelta" [ {fmt(light.cone_delta)} ]']
+                   f'"float coneangle" [ {fmt(light.cone_angle)} ]', f'"float conedeltaangle" [ {fmt(light.cone_delta)} ]']
             scale *= f
             want = "smoothstep" if self.v4 else "quartic"
             if light.falloff != want:
@@ -1437,8 +1446,11 @@ def _coat_attenuated_diffuse(m: M.CoatedDiffuse):
     1 - rho * r_i and has no layer: A = (1 - F(0)) * rho. pbrt-v3 uber
     (materials/uber.cpp) adds Kd / pi to the coat's reflection unattenuated,
     so Kd = A is the closest pbrt-v3 form; the angular shape of the coupling
-    is not kept. A texture is returned unchanged (the factor depends on rho
-    non-linearly)."""
+    is not kept. A rough coat lets less of the base's light out (more so in
+    Mitsuba): A is scaled by the rough/smooth ratio of the model's diffuse
+    albedo (passes/coated.py; measured in tests/test_coated.py). A texture is
+    returned unchanged (the factor depends on rho non-linearly)."""
+    from ...passes import coated
     rho = m.diffuse
     if isinstance(rho, T.TextureRef) or not isinstance(rho, (int, float, RGB)):
         return rho
@@ -1450,11 +1462,18 @@ def _coat_attenuated_diffuse(m: M.CoatedDiffuse):
     f0 = float(_fresnel_dielectric(np.array(1.0), eta))
     loss = math.exp(-4 * thickness)
 
+    alpha = coated.coat_alpha(m.roughness)
+
+    def rough(x: float) -> float:
+        if alpha <= 0 or x <= 0:
+            return 1.0
+        return (coated.diffuse_albedo(m.model, x, eta, thickness, m.max_depth, alpha)
+                / coated.diffuse_albedo(m.model, x, eta, thickness, m.max_depth))
+
     def albedo(x: float) -> float:
         if m.model == "mitsuba-plastic":
-            return (1 - f0) * x
-        x = x * loss
-        return (1 - f0) * x * (1 - r_i) / (1 - x * r_i)
+            return (1 - f0) * x * rough(x)
+        return (1 - f0) * x * loss * (1 - r_i) / (1 - x * loss * r_i) * rough(x)
 
     if isinstance(rho, RGB):
         return RGB(albedo(rho.r), albedo(rho.g), albedo(rho.b))
