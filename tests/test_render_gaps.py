@@ -262,3 +262,26 @@ def test_luxcore_motion_reads_back(tmp_path):
     np.testing.assert_allclose(shape.transform, start, atol=1e-9)
     np.testing.assert_allclose(shape.transform_end, end, atol=1e-9)
     assert not [d for d in back.diagnostics if d.code == "unused-parameter"]
+
+
+def test_luxcore_objects_moving_over_other_times_are_reported(tmp_path):
+    """The model has one pair of transform times: a second object moving over
+    other times is read over the first one's, and the reader says so."""
+    import sceneport
+    move = "1 0 0 0 0 1 0 0 0 0 1 0 {x} 0 0 1"
+    lines = ['scene.camera.lookat.orig = 0 0 5', 'scene.camera.lookat.target = 0 0 0', 'scene.camera.up = 0 1 0',
+             'scene.materials.m.type = matte',
+             'scene.shapes.t.type = inlinedmesh', 'scene.shapes.t.vertices = 0 0 0 1 0 0 0 1 0',
+             'scene.shapes.t.faces = 0 1 2']
+    for name, (t0, t1) in (("a", (0, 1)), ("b", (0, 0.5))):
+        lines += [f"scene.objects.{name}.shape = t", f"scene.objects.{name}.material = m",
+                  f"scene.objects.{name}.motion.0.time = {t0}",
+                  f"scene.objects.{name}.motion.0.transformation = {move.format(x=0)}",
+                  f"scene.objects.{name}.motion.1.time = {t1}",
+                  f"scene.objects.{name}.motion.1.transformation = {move.format(x=2)}"]
+    (tmp_path / "s.scn").write_text("\n".join(lines) + "\n")
+    (tmp_path / "s.cfg").write_text('scene.file = "s.scn"\nfilm.width = 8\nfilm.height = 8\n')
+    scene = sceneport.read(str(tmp_path / "s.cfg"))
+    assert scene.options.transform_times == (0.0, 1.0)
+    said = [str(d) for d in scene.diagnostics if "object 'b'" in d.message and "0 to 0.5" in d.message]
+    assert len(said) == 1 and "s.scn:" in said[0], [str(d) for d in scene.diagnostics]

@@ -633,3 +633,42 @@ def equal_area_to_equirect(img, width: int | None = None, *, samples: int = 4,
     if renormalize:
         _renormalize(out, env_power(src, "equal-area"), "equirect")
     return out
+
+
+# resample_equirect: sub-samples per output pixel and axis, spread uniformly in
+# solid angle; rows per chunk
+_RESAMPLE_SAMPLES = 2
+_RESAMPLE_ROWS = 64
+
+
+def resample_equirect(img: np.ndarray, src_to_world: np.ndarray, dst_to_world: np.ndarray,
+                      height: int, width: int) -> np.ndarray:
+    """`img` (a canonical equirect map seen through `src_to_world`) as a
+    ``height x width`` canonical equirect map seen through `dst_to_world`:
+    each output pixel is the mean of a fixed stratified grid of bilinear
+    lookups, uniform in (phi, cos theta) over the pixel; the result is then
+    scaled to `img`'s power (a rotation or reflection of the sphere keeps
+    solid angle, so the power must not change)."""
+    planes = _planes(np.ascontiguousarray(img, dtype=np.float32))
+    h_src, w_src = img.shape[:2]
+    # light space of dst -> light space of src (directions: the 3x3 parts)
+    a = np.linalg.inv(np.asarray(src_to_world, np.float64)[:3, :3]) @ np.asarray(dst_to_world, np.float64)[:3, :3]
+    out = np.zeros((height, width, 3), dtype=np.float64)
+    offs = (np.arange(_RESAMPLE_SAMPLES) + 0.5) / _RESAMPLE_SAMPLES
+    cols = (np.arange(width)[:, None] + offs[None, :]).ravel() / width  # u of every sub-column
+    for j0 in range(0, height, _RESAMPLE_ROWS):
+        j1 = min(height, j0 + _RESAMPLE_ROWS)
+        # sub-rows uniform in cos(theta) inside each pixel row
+        c_top = np.cos(np.arange(j0, j1) * math.pi / height)
+        c_bot = np.cos(np.arange(j0 + 1, j1 + 1) * math.pi / height)
+        cos_t = (c_top[:, None] + (c_bot - c_top)[:, None] * offs[None, :]).ravel()
+        v = np.arccos(np.clip(cos_t, -1.0, 1.0)) / math.pi
+        d = equirect_uv_to_direction(cols[None, :], v[:, None]) @ a.T
+        u_src, v_src = direction_to_equirect_uv(d)
+        vals = _bilerp_equirect(planes, h_src, w_src, u_src.ravel(), v_src.ravel())
+        n = j1 - j0
+        for c in range(3):
+            sub = vals[c].reshape(n, _RESAMPLE_SAMPLES, width, _RESAMPLE_SAMPLES)
+            out[j0:j1, :, c] = sub.mean(axis=(1, 3))
+    _renormalize(out, env_power(img, "equirect"), "equirect")
+    return out.astype(np.float32)

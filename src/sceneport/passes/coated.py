@@ -43,6 +43,7 @@ import numpy as np
 
 from ..scene import materials as M
 from ..scene.spectra import RGB
+from ..formats.luxcore.semantics import f0_of_eta  # Schlick's F0 of a coat index
 
 _N = 512
 _MU = (np.arange(_N) + 0.5) / _N  # midpoint rule over cos theta
@@ -198,10 +199,6 @@ def diffuse_albedo(model: str, rho: float, eta: float, thickness: float = 0.01, 
     if model == "ashikhmin-shirley":
         return rho * schlick_diffuse_factor(f0_of_eta(eta))
     return float(rho)  # pbrt-v3 plastic/uber: Kd unattenuated
-
-
-def f0_of_eta(eta: float) -> float:
-    return ((eta - 1.0) / (eta + 1.0)) ** 2
 
 
 def diffuse_for_target(m: M.CoatedDiffuse, target: str) -> tuple[object, bool] | None:

@@ -15,7 +15,7 @@ through the same stencils as the points. So, per level:
   the boundary (as pbrt).
 pbrt's loopsubdiv differs (passes/subdivide.py): Warren's weights, smoothed
 boundaries (3/4, 1/8, 1/8), and every vertex pushed to its limit position with
-limit normals. The face split and numbering are pbrt's (`subdivide._refine`),
+limit normals. The face split and numbering are pbrt's (`subdivide.refine`),
 which OpenSubdiv's uniform refinement matches up to the order of vertices.
 """
 
@@ -27,7 +27,7 @@ import numpy as np
 from ..diagnostics import Diagnostics
 from ..scene import shapes as S
 from ..scene.scene import Scene
-from .subdivide import SubdivisionError, _check_manifold, _refine, _Topology
+from .subdivide import SubdivisionError, Topology, check_manifold, refine
 
 
 def _loop_beta(valence: np.ndarray) -> np.ndarray:
@@ -35,9 +35,9 @@ def _loop_beta(valence: np.ndarray) -> np.ndarray:
     return (0.625 - (0.375 + 0.25 * np.cos(2.0 * np.pi / n)) ** 2) / n
 
 
-def _refine_values(values: np.ndarray, faces: np.ndarray, topo: _Topology):
+def _refine_values(values: np.ndarray, faces: np.ndarray, topo: Topology):
     """One uniform level of LuxCore's rules for per-vertex `values` (n, 3)."""
-    out, children, twin = _refine(values, faces, topo)  # odd vertices and faces as pbrt
+    out, children, twin = refine(values, faces, topo)  # odd vertices and faces as pbrt
     ring, _ = topo.neighbour_sums(values)
     n = topo.valence[:, None].astype(np.float64)
     beta = _loop_beta(topo.valence)[:, None]
@@ -65,13 +65,13 @@ def opensubdiv_loop(mesh: S.MeshData, levels: int) -> S.MeshData:
         new_index = np.cumsum(used) - 1
         arrays = {k: v[used] for k, v in arrays.items()}
         faces = new_index[faces]
-    _check_manifold(faces, len(arrays["positions"]))
-    topo = _Topology(faces, len(arrays["positions"]))
+    check_manifold(faces, len(arrays["positions"]))
+    topo = Topology(faces, len(arrays["positions"]))
     for _ in range(max(0, int(levels))):
         refined = {k: _refine_values(v, faces, topo) for k, v in arrays.items()}
         _, faces, twin = refined["positions"]
         arrays = {k: r[0] for k, r in refined.items()}
-        topo = _Topology(faces, len(arrays["positions"]), twin)
+        topo = Topology(faces, len(arrays["positions"]), twin)
     normals = arrays.get("normals")
     if normals is not None:
         length = np.linalg.norm(normals, axis=1, keepdims=True)

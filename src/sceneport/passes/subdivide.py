@@ -77,7 +77,7 @@ def _gamma(valence: np.ndarray) -> np.ndarray:
 
 def _twins(origin: np.ndarray, dest: np.ndarray, n_vertices: int) -> np.ndarray:
     """The opposite half-edge of each half-edge (-1 when none) of a mesh in
-    which no directed edge repeats (`_check_manifold`)."""
+    which no directed edge repeats (`check_manifold`)."""
     key = np.minimum(origin, dest) * np.int64(n_vertices) + np.maximum(origin, dest)
     by_key = np.argsort(key, kind="stable")  # the two half-edges of an edge end up side by side
     sorted_key = key[by_key]
@@ -88,11 +88,11 @@ def _twins(origin: np.ndarray, dest: np.ndarray, n_vertices: int) -> np.ndarray:
     return twin
 
 
-class _Topology:
+class Topology:
     """Edges and half-edge adjacency of a manifold triangle mesh.
 
     `twin[h]` is the opposite half-edge, -1 on the boundary (found by sorting
-    for the control mesh, `_refine` derives it for the next level);
+    for the control mesh, `refine` derives it for the next level);
     `edges` (E, 2) vertex pairs numbered in order of first use by the
     half-edges, as pbrt numbers its new edge vertices; `edge_of[h]` the edge
     of half-edge h; `valence[v]` distinct neighbours; `boundary[v]`.
@@ -173,7 +173,7 @@ class _Topology:
             yield verts, ring
 
 
-def _check_manifold(faces: np.ndarray, n_vertices: int) -> None:
+def check_manifold(faces: np.ndarray, n_vertices: int) -> None:
     """Refuse what pbrt's pointer walks cannot take (see the module doc)."""
     bad = np.nonzero((faces[:, 0] == faces[:, 1]) | (faces[:, 1] == faces[:, 2]) | (faces[:, 2] == faces[:, 0]))[0]
     if len(bad):
@@ -189,7 +189,7 @@ def _check_manifold(faces: np.ndarray, n_vertices: int) -> None:
                                "there, or two faces are wound against each other)")
     # One fan per vertex: walking around it (as `rings` does) from its start
     # half-edge must visit every face that uses it.
-    topo = _Topology(faces, n_vertices)
+    topo = Topology(faces, n_vertices)
     faces_at = np.bincount(origin, minlength=n_vertices)
     n_faces_walked = np.zeros(n_vertices, dtype=np.int64)
     out_any = np.full(n_vertices, -1, dtype=np.int64)
@@ -217,7 +217,7 @@ def _check_manifold(faces: np.ndarray, n_vertices: int) -> None:
                                "itself there)")
 
 
-def _limit_normals(p: np.ndarray, topo: _Topology) -> np.ndarray:
+def _limit_normals(p: np.ndarray, topo: Topology) -> np.ndarray:
     """pbrt's limit tangents S, T and normal cross(S, T) per vertex, from the
     one-ring of limit positions `p`. Ring points are taken relative to the
     vertex: each of pbrt's weight sets sums to zero, so this is pbrt's value
@@ -270,11 +270,11 @@ def loop_subdivide(mesh: S.MeshData, levels: int) -> S.MeshData:
     if not used.all():
         new_index = np.cumsum(used) - 1
         p, faces = p[used], new_index[faces]
-    _check_manifold(faces, len(p))
-    topo = _Topology(faces, len(p))
+    check_manifold(faces, len(p))
+    topo = Topology(faces, len(p))
     for _ in range(max(0, int(levels))):
-        p, faces, twin = _refine(p, faces, topo)
-        topo = _Topology(faces, len(p), twin)
+        p, faces, twin = refine(p, faces, topo)
+        topo = Topology(faces, len(p), twin)
     ring, bring = topo.neighbour_sums(p)
     val = topo.valence[:, None].astype(np.float64)
     g = _gamma(topo.valence)[:, None]
@@ -294,7 +294,7 @@ _SECOND_HALF = np.array([3, 7, 2])
 _INNER_PAIRS = np.array([[1, 11], [5, 9], [6, 10]])
 
 
-def _refine(p: np.ndarray, faces: np.ndarray, topo: _Topology) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def refine(p: np.ndarray, faces: np.ndarray, topo: Topology) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """One level of Loop's rules (pbrt's even/odd vertex and face split):
     the new positions, faces and twin half-edges."""
     n, m = len(p), len(faces)

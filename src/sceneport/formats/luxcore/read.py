@@ -70,6 +70,7 @@ class _Reader:
         self.diags = diagnostics
         self.props = P.Properties()
         self.scene = Scene(source_format="luxcore")
+        self.motion_times: tuple[float, float] | None = None  # of the first moving object (motion)
         self.dirs: list[str] = []
         self.texture_props: dict[str, str] = {}  # fresnel textures by name -> type
         self.volume_textures: set[str] = set()  # textures read into grid media
@@ -211,7 +212,15 @@ class _Reader:
         if len(steps) > 2:
             self.approx(f"{pre}motion.{steps[1]}.time", f"object '{name}': {len(steps)} motion steps kept as the "
                         "first and the last (linear between them)")
-        self.scene.options.transform_times = (times[0], times[-1])
+        # the model has one pair of transform times for the whole scene
+        first = self.motion_times is None
+        if first:
+            self.motion_times = (times[0], times[-1])
+            self.scene.options.transform_times = self.motion_times
+        elif self.motion_times != (times[0], times[-1]):
+            t0, t1 = self.motion_times
+            self.approx(f"{pre}motion.{steps[0]}.time", f"object '{name}': motion from {times[0]:g} to "
+                        f"{times[-1]:g} read as over the times of the first moving object ({t0:g} to {t1:g})")
         return mats[0], mats[-1]
 
     def vec3(self, name: str, default):

@@ -17,7 +17,6 @@ total power of its parts exactly.
 
 from __future__ import annotations
 
-import math
 import os
 
 import numpy as np
@@ -25,11 +24,6 @@ import numpy as np
 from ...assets import envmap as EM
 from ...scene import lights as L
 from ...scene.spectra import RGB
-
-# Sub-samples per output pixel and axis, spread uniformly in solid angle.
-_SAMPLES = 2
-_ROWS_PER_CHUNK = 64
-
 
 def summable(light: L.Light) -> bool:
     """An environment light whose radiance the sum can hold exactly."""
@@ -71,37 +65,6 @@ def _factor(light: L.EnvironmentLight) -> np.ndarray:
     return rgb * light.scale
 
 
-def resample_into(img: np.ndarray, src_to_world: np.ndarray, dst_to_world: np.ndarray,
-                  height: int, width: int) -> np.ndarray:
-    """`img` (a canonical equirect map seen through `src_to_world`) as a
-    ``height x width`` canonical equirect map seen through `dst_to_world`:
-    each output pixel is the mean of a fixed stratified grid of bilinear
-    lookups, uniform in (phi, cos theta) over the pixel; the result is then
-    scaled to `img`'s power (a rotation or reflection of the sphere keeps
-    solid angle, so the power must not change)."""
-    planes = EM._planes(np.ascontiguousarray(img, dtype=np.float32))
-    h_src, w_src = img.shape[:2]
-    # light space of dst -> light space of src (directions: the 3x3 parts)
-    a = np.linalg.inv(np.asarray(src_to_world, np.float64)[:3, :3]) @ np.asarray(dst_to_world, np.float64)[:3, :3]
-    out = np.zeros((height, width, 3), dtype=np.float64)
-    offs = (np.arange(_SAMPLES) + 0.5) / _SAMPLES
-    cols = (np.arange(width)[:, None] + offs[None, :]).ravel() / width  # u of every sub-column
-    for j0 in range(0, height, _ROWS_PER_CHUNK):
-        j1 = min(height, j0 + _ROWS_PER_CHUNK)
-        # sub-rows uniform in cos(theta) inside each pixel row
-        c_top = np.cos(np.arange(j0, j1) * math.pi / height)
-        c_bot = np.cos(np.arange(j0 + 1, j1 + 1) * math.pi / height)
-        cos_t = (c_top[:, None] + (c_bot - c_top)[:, None] * offs[None, :]).ravel()
-        v = np.arccos(np.clip(cos_t, -1.0, 1.0)) / math.pi
-        d = EM.equirect_uv_to_direction(cols[None, :], v[:, None]) @ a.T
-        u_src, v_src = EM.direction_to_equirect_uv(d)
-        vals = EM._bilerp_equirect(planes, h_src, w_src, u_src.ravel(), v_src.ravel())
-        n = j1 - j0
-        for c in range(3):
-            sub = vals[c].reshape(n, _SAMPLES, width, _SAMPLES)
-            out[j0:j1, :, c] = sub.mean(axis=(1, 3))
-    EM._renormalize(out, EM.env_power(img, "equirect"), "equirect")
-    return out.astype(np.float32)
 
 
 def sum_environments(lights: list[L.EnvironmentLight], base_dir: str) -> tuple[L.EnvironmentLight | None, list]:
@@ -127,7 +90,7 @@ def sum_environments(lights: list[L.EnvironmentLight], base_dir: str) -> tuple[L
     total = np.zeros((height, width, 3), dtype=np.float64)
     for x, img in images:
         same = x is first and img.shape[:2] == (height, width)
-        part = img if same else resample_into(img, x.transform, frame, height, width)
+        part = img if same else EM.resample_equirect(img, x.transform, frame, height, width)
         total += part.astype(np.float64) * _factor(x)[None, None, :]
     for x in lights:
         if x.filename is None and x.image is None:

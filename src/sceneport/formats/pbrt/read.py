@@ -140,6 +140,7 @@ class _Reader(DirectiveReader):
         self.gs = _GState(ctm=[identity, identity])  # one array while there is no motion (_apply)
         self.spd_cache: dict[str, SampledSpectrum] = {}
         self._curve_run: dict | None = None  # the curves being gathered into one Curves (_curve)
+        self.realistic_loc = None  # where a realistic Camera was, for its thin-lens equivalent (_finish)
 
     def _version_defaults(self):
         """What each version renders with when a directive is absent
@@ -1102,7 +1103,7 @@ class _Reader(DirectiveReader):
                   f"{eq['lens_radius']:.4g} for other renderers", loc, "note")
 
     def _finish(self):
-        if getattr(self, "realistic_loc", None) is not None and self.scene.options.camera.projection == "realistic":
+        if self.realistic_loc is not None and self.scene.options.camera.projection == "realistic":
             self._realistic_as_thin_lens()
         self._flush_curves()
         opts = self.scene.options

@@ -487,7 +487,7 @@ class _Reader:
         elif ptype == "cylinder":
             shape = self._cylinder(p, m)
         elif ptype == "mesh":
-            shape = self._mesh(p, m, where)
+            shape, face_ids = self._mesh(p, m, where)
             if power is not None:  # the area needs the triangles: load them only then
                 area = self._mesh_area(shape)
         elif ptype == "curves":
@@ -512,14 +512,14 @@ class _Reader:
         elif emission is not None:
             shape.emission = L.AreaEmission(radiance=emission)
         if len(per_triangle) > 1:
-            self.scene.shapes.extend(self._split_by_bsdf(shape, per_triangle, p))
+            self.scene.shapes.extend(self._split_by_bsdf(shape, face_ids, per_triangle, p))
             return
         self.scene.shapes.append(shape)
 
-    def _split_by_bsdf(self, shape: S.TriangleMesh, materials: list, p: JObject) -> list[S.Shape]:
-        """TriangleMesh.cpp: triangle t takes bsdf[clamp(t.material, 0, n - 1)];
-        one mesh per bsdf used, each with the vertices it uses."""
-        ids = self.last_face_ids
+    def _split_by_bsdf(self, shape: S.TriangleMesh, ids, materials: list, p: JObject) -> list[S.Shape]:
+        """TriangleMesh.cpp: triangle t takes bsdf[clamp(t.material, 0, n - 1)]
+        (`ids`, the mesh file's material indices); one mesh per bsdf used,
+        each with the vertices it uses."""
         if ids is None:
             self.diags.add("approximated", f"per-triangle bsdfs of a mesh without material indices: the first "
                            f"of {len(materials)} is used", self.vloc(p, "bsdf"), formats=(FORMAT,))
@@ -625,7 +625,9 @@ class _Reader:
         self.scene.source_files.append(os.path.abspath(full))
         return file, full, fwhere
 
-    def _mesh(self, p: JObject, m: np.ndarray, where) -> S.TriangleMesh:
+    def _mesh(self, p: JObject, m: np.ndarray, where) -> tuple[S.TriangleMesh, np.ndarray | None]:
+        """The mesh primitive, and its .wo3 per-triangle material indices
+        (which choose among a bsdf list: _split_by_bsdf), or None."""
         file, full, fwhere = self._file(p, "mesh", where)
         smooth = self.flag(p, "smooth", False)  # TriangleMesh.cpp defaults
         if self.flag(p, "backface_culling", False):
@@ -653,15 +655,14 @@ class _Reader:
             if smooth and recompute:
                 self.diags.add("approximated", "recompute_normals: the renderer's own vertex normals "
                                "are used instead", self.loc(p, "recompute_normals"), formats=(FORMAT,))
-        # material indices choose among a bsdf list (_split_by_bsdf), then go
-        self.last_face_ids = arrays.pop("face_ids", None) if fmt == "wo3" else None
+        face_ids = arrays.pop("face_ids", None) if fmt == "wo3" else None
         mesh = S.MeshData(**{k: arrays.get(k) for k in S.MeshData._FIELDS},
                           source_file=file, source_format=fmt)
         n = len(mesh.positions)
         idx = np.asarray(mesh.indices, int).reshape(-1, 3)
         if idx.size and (idx.max() >= n or idx.min() < 0):
             raise SceneError(f"mesh file '{file}': index {int(idx.max())} out of range for {n} points", fwhere)
-        return S.TriangleMesh(transform=m, mesh=mesh)
+        return S.TriangleMesh(transform=m, mesh=mesh), face_ids
 
     @staticmethod
     def _mesh_area(shape: S.TriangleMesh) -> float:
