@@ -236,10 +236,21 @@ def test_closed_form_follows_pbrt_v4s_random_walk_for_a_rough_coat():
 #   1.01-1.02; 0.3: 0.70-0.76 -> 1.04-1.05, and 0.87 where the base 0.8 needs a
 #   diffuse_reflectance of 1.21 (clamped to 1; a note says so).
 # - pbrt-v3 uber -> Mitsuba: alpha 0: 0.95-0.96 -> 1.04; 0.1: 0.86-0.88 ->
-#   1.00; 0.3: 0.66-0.70 -> 1.01, 0.81 clamped; -> LuxCore: 0.92-0.96 ->
-#   0.96-1.00.
+#   1.00; 0.3: 0.66-0.70 -> 1.01, 0.81 clamped (as roughplastic); now its exact
+#   blend (diffuse + k-0 conductor, nothing clamped): 0.0: 1.002-1.004, 0.1:
+#   1.001, 0.3: 0.999-1.000; -> LuxCore: 0.92-0.96 -> 0.96-1.00.
 # Bound 7% on the channels not clamped; a clamped channel must be closer
 # than without the mapping (its diffuse is as bright as Mitsuba allows).
+def clamped_channels(material: M.CoatedDiffuse, target: str) -> tuple[np.ndarray, tuple]:
+    """Which channels of the target's diffuse the albedo mapping clamps to 1,
+    and the mapping. pbrt-v3 plastic/uber go to Mitsuba 3 as their exact
+    blend (passes/coated.py pbrt_v3_blend): nothing is clamped."""
+    mapped = coated.diffuse_for_target(material, "mitsuba-plastic" if target == "mitsuba-3" else "ashikhmin-shirley")
+    if material.model.startswith("pbrt-v3") and target == "mitsuba-3":
+        return np.zeros(3, bool), mapped
+    return np.array(mapped[0].as_tuple()) >= 1.0, mapped
+
+
 PAIRS = [("mitsuba-plastic", "mitsuba-3", "luxcore"), ("ashikhmin-shirley", "luxcore", "mitsuba-3"),
          ("pbrt-v3-uber", "pbrt-v3", "mitsuba-3"), ("pbrt-v3-uber", "pbrt-v3", "luxcore")]
 
@@ -251,8 +262,7 @@ def test_coated_diffuse_keeps_its_albedo_across_renderers(model, source, target,
     material = coat(model, alpha)
     reference = render_mean(furnace_scene(tmp_path, material), source, tmp_path / "source")
     got = render_mean(furnace_scene(tmp_path, coat(model, alpha)), target, tmp_path / "target")
-    mapped = coated.diffuse_for_target(material, "mitsuba-plastic" if target == "mitsuba-3" else "ashikhmin-shirley")
-    clamped = np.array(mapped[0].as_tuple()) >= 1.0
+    clamped, mapped = clamped_channels(material, target)
     ratio = got / reference
     print(model, source, "->", target, alpha, np.round(ratio, 3))
     assert np.all(np.abs(ratio[~clamped] - 1) < 0.07), ratio
@@ -279,7 +289,8 @@ def test_pbrt_v3_plastic_is_its_exact_blend_in_mitsuba(tmp_path):
 # - LuxCore glossy2 -> Mitsuba: alpha 0: 0.99 -> 1.04; 0.1: 0.89-0.90 -> 0.99;
 #   0.3: 0.67-0.69 -> 1.00 (0.83 where clamped).
 # - pbrt-v3 uber -> Mitsuba: 0: 0.97-0.99 -> 1.07-1.08; 0.1: 0.89 -> 1.03-1.04;
-#   0.3: 0.67-0.69 -> 1.04 (0.83 clamped); -> LuxCore: 0.98-1.00 -> 1.03-1.05.
+#   0.3: 0.67-0.69 -> 1.04 (0.83 clamped); as its exact blend: 0: 0.998-1.002,
+#   0.3: 1.000; -> LuxCore: 0.98-1.00 -> 1.03-1.05.
 # The mapping matches the albedo over all views; near the normal, where
 # this light and camera look, a diffuse that falls as 1 - F(view) (Mitsuba)
 # is 4-5% dimmer relative to a flat one (uber, glossy2) than on average:
@@ -291,8 +302,7 @@ def test_coated_diffuse_under_a_distant_light_looks_alike(model, source, target,
     material = coat(model, alpha)
     reference = render_mean(furnace_scene(tmp_path, material, SUN), source, tmp_path / "source")
     got = render_mean(furnace_scene(tmp_path, coat(model, alpha), SUN), target, tmp_path / "target")
-    mapped = coated.diffuse_for_target(material, "mitsuba-plastic" if target == "mitsuba-3" else "ashikhmin-shirley")
-    clamped = np.array(mapped[0].as_tuple()) >= 1.0
+    clamped, mapped = clamped_channels(material, target)
     ratio = got / reference
     print(model, source, "->", target, alpha, "distant light:", np.round(ratio, 3))
     assert np.all(np.abs(ratio[~clamped] - 1) < 0.09), ratio

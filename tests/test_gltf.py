@@ -247,7 +247,11 @@ def test_sparse_index_out_of_range_is_located(tmp_path):
     assert e.value.loc.line == line
 
 
-def test_skins_morph_targets_and_animations_are_reported_dropped(tmp_path):
+def test_animations_reported_and_a_skin_without_joints_is_shown_unskinned(tmp_path):
+    """Animations are not played (the rest pose is read, as three.js shows a
+    file that is not playing); a skin whose primitives have no JOINTS_0 /
+    WEIGHTS_0 (invalid, read leniently) leaves them where their node puts
+    them; every such note is located."""
     doc, blob = sample_gltf()
     doc["nodes"][1]["skin"] = 0
     doc["nodes"][1]["weights"] = [0.5]
@@ -255,13 +259,12 @@ def test_skins_morph_targets_and_animations_are_reported_dropped(tmp_path):
     doc["animations"] = [{"channels": [], "samplers": []}]
     doc["meshes"][0]["primitives"][0]["targets"] = [{"POSITION": 0}]
     scene = api.read(write_gltf(tmp_path, doc, blob))
-    dropped = sorted(d.message for d in scene.diagnostics if d.code == "dropped")
-    assert dropped == ["animations dropped (a still scene is read)", "morph targets dropped",
-                       "node 'quads': skin (animation data) dropped",
-                       "node 'quads': weights (animation data) dropped",
-                       "skins dropped (a still scene is read)"]
+    messages = [d.message for d in scene.diagnostics]
+    assert any(m.startswith("animations dropped (1): the scene is shown at its rest pose") for m in messages), messages
+    unskinned = [m for m in messages if "has a skin but the primitive no JOINTS_0/WEIGHTS_0" in m]
+    assert len(unskinned) == 3, messages
     assert all(d.loc is not None and d.loc.line > 0 for d in scene.diagnostics if d.code == "dropped")
-    assert len(scene.shapes) == 3  # the still geometry is kept
+    assert len(scene.shapes) == 3  # the geometry is kept
 
 
 # ---------------------------------------------------------------- errors

@@ -7,6 +7,7 @@ import json
 import math
 import struct
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -334,14 +335,15 @@ def test_metallic_roughness_channels_reach_mitsuba3_as_their_own_images(tmp_path
                     reason="glTF samples not downloaded: run `python tests/samples.py`")
 def test_box_sparse_reads_its_base_positions(tmp_path):
     """easy-gltf's box_sparse.glb: a unit cube whose only sparse accessor
-    feeds a morph-target animation; a still scene is the cube itself."""
+    feeds a morph-target animation; its default weights are 0 (no `weights`:
+    glTF spec 3.7.2.2), so the rest pose is the cube itself."""
     from samples import gltf_samples
     scene = api.read(gltf_samples() / "box_sparse.glb")
     (shape,) = scene.shapes
     corners = {tuple(p) for p in np.round(shape.mesh.positions, 6)}
     assert corners == {(x, y, z) for x in (-0.5, 0.5) for y in (-0.5, 0.5) for z in (-0.5, 0.5)}
     dropped = " ".join(d.message for d in scene.diagnostics if d.code == "dropped")
-    assert "morph targets" in dropped and "animations" in dropped
+    assert "morph targets" not in dropped and "animations dropped" in dropped and "rest pose" in dropped
 
 
 def _glass_slab(tmp_path, colour: float):
@@ -381,3 +383,166 @@ def test_volume_absorbs_as_its_attenuation_colour_in_mitsuba3(tmp_path):
     clear, half, quarter = means
     assert (clear - half) / (half - quarter) == pytest.approx(2.0, rel=0.05)
     assert 0.3 < half / clear < 0.7
+
+
+# ---------------------------------------------------------------- image formats
+
+def _textured_quad(tmp_path, texture: dict, images: list[dict]) -> Glb:
+    g = _quad_with(tmp_path, {"name": "tex", "pbrMetallicRoughness": {"baseColorTexture": {"index": 0}}},
+                   extra_ext=sorted(texture.get("extensions", {})))
+    g.doc["meshes"][0]["primitives"][0]["attributes"]["TEXCOORD_0"] = g.accessor(
+        np.array([[0, 1], [1, 1], [1, 0], [0, 0]], np.float32), 5126, "VEC2")
+    g.doc["textures"], g.doc["images"] = [texture], images
+    return g
+
+
+def _image_bytes(colour, fmt: str) -> bytes:
+    import io
+    from PIL import Image
+    buf = io.BytesIO()
+    Image.new("RGB", (4, 4), colour).save(buf, format=fmt, **({"lossless": True} if fmt == "WEBP" else {}))
+    return buf.getvalue()
+
+
+def _base_colour_file(scene) -> str:
+    from sceneport.scene import textures as T
+    ref = scene.materials["tex"].base_color
+    return scene.textures[ref.name].filename if isinstance(ref, T.TextureRef) else None
+
+
+def test_webp_texture_is_preferred_and_arrives_as_a_png(tmp_path):
+    """EXT_texture_webp README: the WebP image is used by clients that read
+    it, `source` is the fallback. pbrt/Mitsuba/LuxCore read no WebP: the
+    reader hands writers a lossless PNG of it."""
+    from PIL import Image, features
+    if not features.check("webp"):
+        pytest.skip("this Pillow has no WebP support")
+    webp, png = (200, 100, 50), (10, 20, 30)
+    g = _textured_quad(tmp_path, {"source": 1, "extensions": {"EXT_texture_webp": {"source": 0}}}, [])
+    g.doc["images"] = [{"bufferView": g.view(_image_bytes(webp, "WEBP")), "mimeType": "image/webp"},
+                       {"bufferView": g.view(_image_bytes(png, "PNG")), "mimeType": "image/png"}]
+    scene = api.read(g.write(tmp_path / "webp.glb"))
+    filename = _base_colour_file(scene)
+    with Image.open(filename) as im:
+        assert im.format == "PNG"
+        assert {tuple(p) for p in np.asarray(im.convert("RGB")).reshape(-1, 3)} == {webp}
+    assert not [d for d in scene.diagnostics if d.code in ("unused-parameter", "unsupported")]
+    out = api.write(scene, tmp_path / "mi", "mitsuba-3")
+    mi = pytest.importorskip("mitsuba")
+    mi.set_variant("scalar_rgb")
+    mi.load_file(out.main_file)  # Mitsuba 3 reads the converted image
+
+
+def test_basisu_texture_uses_its_fallback_or_is_a_located_error(tmp_path):
+    ktx2 = b"\xabKTX 20\xbb\r\n\x1a\n" + b"\0" * 64  # a KTX2 header: not decoded
+    fallback = (60, 120, 180)
+    g = _textured_quad(tmp_path, {"source": 1, "extensions": {"KHR_texture_basisu": {"source": 0}}}, [])
+    g.doc["images"] = [{"bufferView": g.view(ktx2), "mimeType": "image/ktx2"},
+                       {"bufferView": g.view(_image_bytes(fallback, "PNG")), "mimeType": "image/png"}]
+    scene = api.read(g.write(tmp_path / "fallback.glb"))
+    from PIL import Image
+    with Image.open(_base_colour_file(scene)) as im:
+        assert {tuple(p) for p in np.asarray(im.convert("RGB")).reshape(-1, 3)} == {fallback}
+    assert any("KHR_texture_basisu" in d.message and "fallback" in d.message for d in scene.diagnostics)
+    del g.doc["textures"][0]["source"]
+    g.doc["extensionsRequired"] = ["KHR_texture_basisu"]
+    with pytest.raises(SceneError, match="KHR_texture_basisu .* not decoded and the texture has no fallback") as e:
+        api.read(g.write(tmp_path / "ktx2.glb"))
+    assert e.value.loc is not None and e.value.loc.line >= 1
+
+
+# ---------------------------------------------------------------- more material extensions
+
+def test_anisotropy_gives_principled_the_gltf_alphas(tmp_path):
+    """KHR_materials_anisotropy README: alpha_t = mix(r^2, 1, strength^2),
+    alpha_b = r^2. Mitsuba 3 principled (principledhelpers.h
+    calc_dist_params): alpha_u = r'^2 / aspect, alpha_v = r'^2 * aspect,
+    aspect = sqrt(1 - 0.9 anisotropic)."""
+    r, strength = 0.4, 0.6
+    g = _quad_with(tmp_path, {"name": "brushed", "pbrMetallicRoughness": {"roughnessFactor": r},
+                              "extensions": {"KHR_materials_anisotropy": {"anisotropyStrength": strength}}})
+    scene = api.read(g.write(tmp_path / "a.glb"))
+    p = scene.materials["brushed"]
+    aspect = math.sqrt(1 - 0.9 * p.anisotropic)
+    alpha = r * r
+    assert (p.roughness ** 2 / aspect, p.roughness ** 2 * aspect) == pytest.approx(
+        (alpha + (1 - alpha) * strength ** 2, alpha))
+    assert any("KHR_materials_anisotropy" in d.message for d in scene.diagnostics if d.code == "approximated")
+
+
+def test_iridescence_and_dispersion_are_reported_dropped(tmp_path):
+    g = _quad_with(tmp_path, {"name": "soap", "extensions": {
+        "KHR_materials_iridescence": {"iridescenceFactor": 1.0, "iridescenceIor": 1.33},
+        "KHR_materials_dispersion": {"dispersion": 0.4},
+        "KHR_materials_transmission": {"transmissionFactor": 1.0}}})
+    scene = api.read(g.write(tmp_path / "i.glb"))
+    dropped = " ".join(d.message for d in scene.diagnostics if d.code == "dropped")
+    assert "KHR_materials_iridescence" in dropped and "thin film" in dropped
+    assert "KHR_materials_dispersion" in dropped and "Abbe number 50" in dropped
+    assert not [d for d in scene.diagnostics if d.code in ("unused-parameter", "unsupported")]
+
+
+def test_diffuse_transmission_is_burleys_thin_diff_trans(tmp_path):
+    """Burley's thin principled transmits diff_trans / 2 of the diffuse light
+    (pbrt-v3 disney.cpp dt = diffTrans / 2); glTF transmits the factor."""
+    g = _quad_with(tmp_path, {"name": "leaf", "pbrMetallicRoughness": {"baseColorFactor": [0.2, 0.6, 0.1, 1]},
+                              "extensions": {"KHR_materials_diffuse_transmission": {
+                                  "diffuseTransmissionFactor": 0.3,
+                                  "diffuseTransmissionColorFactor": [0.2, 0.6, 0.1]}}})
+    scene = api.read(g.write(tmp_path / "d.glb"))
+    p = scene.materials["leaf"]
+    assert p.diff_trans / 2 == pytest.approx(0.3) and p.thin
+    assert not [d for d in scene.diagnostics if "diffuseTransmissionColorFactor" in d.message]
+    g.doc["materials"][0]["extensions"]["KHR_materials_diffuse_transmission"][
+        "diffuseTransmissionColorFactor"] = [1, 0, 0]
+    scene = api.read(g.write(tmp_path / "d2.glb"))
+    assert any("diffuseTransmissionColorFactor" in d.message for d in scene.diagnostics if d.code == "approximated")
+
+
+def test_variants_read_the_default_material(tmp_path):
+    g = _quad_with(tmp_path, {"name": "plain"}, extra_ext=["KHR_materials_variants"])
+    g.doc["materials"].append({"name": "gold", "pbrMetallicRoughness": {"baseColorFactor": [1, 0.8, 0.2, 1]}})
+    g.doc["extensions"] = {"KHR_materials_variants": {"variants": [{"name": "midnight"}, {"name": "golden"}]}}
+    g.doc["meshes"][0]["primitives"][0]["extensions"] = {
+        "KHR_materials_variants": {"mappings": [{"material": 1, "variants": [1]}]}}
+    scene = api.read(g.write(tmp_path / "v.glb"))
+    assert scene.shapes[0].material == "plain" and "gold" not in scene.materials
+    assert any("midnight" in d.message and "golden" in d.message for d in scene.diagnostics if d.code == "dropped")
+    assert not [d for d in scene.diagnostics if d.code in ("unused-parameter", "unsupported")]
+
+
+def test_a_ktx2_image_named_as_the_plain_source_is_a_located_error(tmp_path):
+    g = _textured_quad(tmp_path, {"source": 0}, [])
+    g.doc["images"] = [{"bufferView": g.view(b"\xabKTX 20\xbb\r\n\x1a\n" + b"\0" * 64), "mimeType": "image/ktx2"}]
+    with pytest.raises(SceneError, match=r"images\[0\] is a KTX2") as e:
+        api.read(g.write(tmp_path / "k.glb"))
+    assert e.value.loc is not None and e.value.loc.line >= 1
+
+
+def test_diffuse_transmission_lets_through_the_gltf_share_in_rs_pbrt(tmp_path):
+    """A grey quad lit from behind by 1 W/m^2 (683 lx, read as lx / 683):
+    glTF's diffuse BTDF sends factor * colour / pi of it to the camera in
+    front (KHR_materials_diffuse_transmission README), which pbrt-v3's thin
+    disney must show once diff_trans is mapped (the reflection lobes see no
+    light on that side)."""
+    from renderers import render_rs_pbrt, require_rs_pbrt
+    require_rs_pbrt()
+    grey = 0.8
+    means = {}
+    for factor in (0.25, 0.5):
+        g = _quad_with(tmp_path, {"name": "leaf", "pbrMetallicRoughness": {
+            "baseColorFactor": [grey, grey, grey, 1], "metallicFactor": 0.0, "roughnessFactor": 1.0},
+            "extensions": {"KHR_materials_diffuse_transmission": {
+                "diffuseTransmissionFactor": factor, "diffuseTransmissionColorFactor": [grey] * 3}}},
+            extra_ext=["KHR_lights_punctual"])
+        g.doc["extensions"] = {"KHR_lights_punctual": {"lights": [{"type": "directional", "intensity": 683.0}]}}
+        # the light's -z turned to +z: it shines through the quad toward the camera
+        g.node(rotation=[0, 1, 0, 0], translation=[0, 0, -2], extensions={"KHR_lights_punctual": {"light": 0}})
+        g.doc["cameras"] = [{"type": "perspective", "perspective": {"yfov": 0.3, "aspectRatio": 1.0, "znear": 0.1}}]
+        g.node(camera=0, translation=[0, 0, 3])  # the quad fills the view
+        scene = api.read(g.write(tmp_path / f"dt-{factor}.glb"))
+        scene.options.film.width = scene.options.film.height = 8
+        out = api.write(scene, tmp_path / f"rs-{factor}", "pbrt-v3", renderer="rs_pbrt")
+        means[factor] = float(render_rs_pbrt(Path(out.main_file), tmp_path / f"rs-{factor}").mean())
+    for factor, mean in means.items():
+        assert mean == pytest.approx(factor * grey / math.pi, rel=0.03), factor

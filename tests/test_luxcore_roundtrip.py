@@ -33,6 +33,7 @@ EXPLAINED = [
     (r"shapes\[\d+\]: SubdivisionSurface [\s\S]* != TriangleMesh", r"subdivided \d+ levels? as pbrt does"),
     (r"lights\[\d+\]\.(scale|irradiance|intensity|radiance)", r"folded into its colour"),
     (r"lights\[\d+\]\.falloff", r"spot falloff written"),
+    (r"lights\[\d+\]\.(cone_angle|cone_delta)", r"of the closest cone"),
     (r"options\.filter\.kind", r"pixel filter"),
     (r"options\.integrator\.kind", r"integrator"),
     (r"options\.sampler\.kind", r"sampler '\w+' written as"),

@@ -40,6 +40,7 @@ EXPLAINED = [
     (r"options\.integrator\.(kind|max_depth)", r"direct lighting written as pbrt-v4 path|is not in pbrt-v[34]"),
     (r"materials\[.*\]", r"written as a mix of diffuse and coateddiffuse"),
     (r"lights\[\d+\]\.falloff", r"spot falloff"),
+    (r"lights\[\d+\]\.(cone_angle|cone_delta)", r"of the closest cone"),
     (r"textures\[.*\]\.filter", r"filters with EWA"),
     (r"materials\['[^']+'\]: Unknown", r"has no pbrt-v4 equivalent; written as diffuse"),
     (r"lights\[\d+\]\.filename", r"resampled from equirect to equal-area"),

@@ -81,16 +81,21 @@ REFERENCED = [r for r in corpus_params("pbrt-v4")
               if r.values[0] is not None and (CORPUS / r.values[0]["path"] / "reference" / "pbrt-v4.exr").exists()]
 
 # Measured at 64 px / 16 spp (ref downsampled 2x), mean abs diff / noise floor and mean ratio.
-V4_GAPS = {
-    "pbrt-v4-scenes/caustic-glass": "6.6x noise (in [0, 1]), mean 0.95x: caustics through the glass at 16 spp "
-                                    "(pbrt-v4 used bdpt, Mitsuba 3 has only path), pbrt-v4's layered "
-                                    "coateddiffuse floor written as roughplastic, smoothstep spot falloff "
-                                    "written linear",
+V4_GAPS: dict[str, str] = {}
+
+# Scenes this whole-image path-traced comparison cannot judge, and the test that does.
+JUDGED_ELSEWHERE = {
+    "pbrt-v4-scenes/caustic-glass": "a spot light's caustic through glass is 28% of the floor's light, which "
+                                    "Mitsuba 3's path tracer cannot find (pbrt-v4 used bdpt); here 5.77x noise, mean "
+                                    "0.80x. tests/test_caustic_glass.py judges it per pixel with path and ptracer "
+                                    "renders (0.79x / 1.05x noise, means 0.96-0.97)",
 }
 
 
 @pytest.mark.parametrize("row", _xfail(REFERENCED or corpus_params("pbrt-v4"), V4_GAPS))
 def test_pbrt_v4_to_mitsuba3_matches_the_reference(row, tmp_path):
+    if row is not None and row["path"] in JUDGED_ELSEWHERE:
+        pytest.skip(JUDGED_ELSEWHERE[row["path"]])
     from sceneport.assets.images import read_image
     ref = read_image(str(CORPUS / row["path"] / "reference" / "pbrt-v4.exr"))[..., :3].astype(np.float64)
     # Half the reference's resolution: a 2x2 box downsample of a converged
@@ -135,26 +140,26 @@ def _as_8bit(img: np.ndarray) -> np.ndarray:
 
 V3_GAPS = {
     # tests/test_render_gaps.py has the measurements behind these two.
-    "pbrt-v3-scenes/anim-bluespheres": "4.7x noise, mean 0.83x: rs_pbrt is no reference here, its two "
-                                       "moving spheres are invisible to camera rays (rs_pbrt-notes.md); "
-                                       "Mitsuba writes them at mid-shutter (they spin about their centres: "
-                                       "2.29x vs 2.26x at the start). With the motion removed from the "
-                                       "rs_pbrt render: 2.3x, mean 0.90x, all on the three plastic spheres "
-                                       "(1.2-1.5x brighter in rs_pbrt: pbrt-v3 plastic as roughplastic); "
-                                       "the mirrored sky agrees within 1%. The 'uber' is never used (the "
-                                       "next Material 'mirror' replaces it)",
-    "pbrt-v3-scenes/spotfog": "2.5x noise, Mitsuba 2.7x brighter than rs_pbrt's volpath, which starts "
-                              "camera rays in vacuum (test_rs_pbrt_attenuates_camera_rays_in_the_camera_"
-                              "medium: 2.76x, no attenuation), so its beam is missing. No renderer here is "
-                              "a reference yet: LuxCore shows no beam either until the scn gets "
-                              "scene.world.volume.default (then clamped mean 0.23 vs Mitsuba 0.39, rs_pbrt "
-                              "bdpt 0.24); Mitsuba's linear spot ramp makes it 1.46x brighter than "
-                              "rs_pbrt/LuxCore even without the medium",
+    "pbrt-v3-scenes/anim-bluespheres": "2.65x noise, mean 0.95/0.90/0.88: rs_pbrt is no reference here, its two "
+                                       "moving spheres are invisible to camera rays (rs_pbrt-notes.md), and Mitsuba "
+                                       "3.9 shapes cannot move (written at mid-shutter). Frozen at that time in "
+                                       "rs_pbrt too, the conversion matches: tests/test_bluespheres.py (1.09x, "
+                                       "means 1.01/1.00/1.00)",
+}
+
+
+V3_JUDGED_ELSEWHERE = {
+    "pbrt-v3-scenes/spotfog": "rs_pbrt starts camera rays in vacuum and ends paths that scatter in a medium and "
+                              "then hit nothing (rs_pbrt-notes.md), so its render of the plain file is no "
+                              "reference (2.5x noise, 2.7x darker); tests/test_spotfog.py renders rs_pbrt with two "
+                              "pass-through spheres that undo both and matches (0.91x noise, mean 1.004-1.022)",
 }
 
 
 @pytest.mark.parametrize("row", _xfail(corpus_params("pbrt-v3"), V3_GAPS))
 def test_pbrt_v3_to_mitsuba3_matches_rs_pbrt(row, tmp_path):
+    if row is not None and row["path"] in V3_JUDGED_ELSEWHERE:
+        pytest.skip(V3_JUDGED_ELSEWHERE[row["path"]])
     require_rs_pbrt()
     scene = small(sceneport.read(entry_path(row)))
     scene.options.sampler.kind = "halton"
@@ -226,11 +231,25 @@ def test_bitterli_scenes_in_every_format_render_alike(group, tmp_path):
 
 # ---------------------------------------------------------------- Mitsuba sources
 
+# Originals whose <path> names a folder outside the scene folder that the
+# corpus does not hold (INDEX.tsv): Mitsuba 3 refuses a missing <path> folder
+# (parser.cpp), so the original is rendered from a scratch copy of its folder
+# beside an empty stand-in; every file it uses is inside its own folder.
+OUTSIDE_PATHS = {"mitsuba-data/veach-mis": "../../common"}
+
+
 def _mitsuba_source(row, tmp_path: Path) -> Path:
     """The Mitsuba 3 file to render for a corpus row: the file itself for
     Mitsuba 3, its conversion for Mitsuba 0.6 (no 0.6 renderer here)."""
     if row["format"] == "mitsuba-3":
-        return entry_path(row)
+        original = entry_path(row)
+        if row["path"] in OUTSIDE_PATHS:
+            import shutil
+            copy_dir = tmp_path / "original" / "a" / "b" / original.parent.name
+            shutil.copytree(original.parent, copy_dir)
+            (copy_dir / OUTSIDE_PATHS[row["path"]]).resolve().mkdir(parents=True, exist_ok=True)
+            return copy_dir / original.name
+        return original
     return to_mitsuba(sceneport.read(entry_path(row)), tmp_path / "from-06")
 
 
@@ -246,9 +265,8 @@ def _render_original(path: Path, defines: dict | None, width: int, spp: int, see
 MITSUBA_GAPS = {
     "bitterli/veach-mis.mitsuba06": "3.2x noise, mean 1.12-1.18x after the pbrt-v4 round trip: the plates' "
                                     "Beckmann roughness becomes GGX with the same alpha in pbrt-v4 (announced "
-                                    "by the pbrt writer: pbrt has only GGX)",
-    "mitsuba-data/veach-mis": "Mitsuba 3 refuses the original: its <path value=\"../../common\"/> points "
-                              "outside the scene folder (INDEX.tsv); the conversion itself renders",
+                                    "by the pbrt writer: pbrt has only GGX). Everything else survives exactly: "
+                                    "test_mitsuba_beckmann_scene_through_pbrt_v4_loses_only_its_distribution",
 }
 
 
@@ -277,6 +295,56 @@ def test_mitsuba_scene_through_pbrt_v4_renders_like_the_original(row, tmp_path):
     # pixel, and image means within 3x their seed-to-seed change (plus 2%).
     assert err <= 1.5 * floor + 2e-3
     assert shift <= 3 * mean_noise + 0.02
+
+
+def _as_ggx(scene) -> int:
+    """Turn every Beckmann roughness of `scene`'s materials into GGX with the
+    same alpha (what the pbrt writer does: pbrt has only Trowbridge-Reitz);
+    returns how many were turned."""
+    import dataclasses
+    from sceneport.scene.materials import Roughness
+    turned, todo, seen = 0, list(scene.materials.values()), set()
+    while todo:
+        obj = todo.pop()
+        if id(obj) in seen:
+            continue
+        seen.add(id(obj))
+        if isinstance(obj, Roughness):
+            if obj.distribution == "beckmann":
+                obj.distribution = "ggx"
+                turned += 1
+        elif dataclasses.is_dataclass(obj):
+            todo.extend(getattr(obj, f.name) for f in dataclasses.fields(obj))
+        elif isinstance(obj, (list, tuple)):
+            todo.extend(obj)
+    return turned
+
+
+@pytest.mark.parametrize("row", [r for r in corpus_params("mitsuba-0.6")
+                                 if r.values[0] is None or r.values[0]["path"] in MITSUBA_GAPS])
+def test_mitsuba_beckmann_scene_through_pbrt_v4_loses_only_its_distribution(row, tmp_path):
+    """The xfail above, decomposed: pbrt-v4 has only GGX, so the round trip
+    cannot keep Beckmann lobes; everything else must survive exactly. The
+    original with its Beckmann roughness turned into GGX (same alpha) and
+    the round trip, rendered with the same seed, sample the same paths: they
+    must agree to float noise, far below the seed-to-seed difference (a
+    changed camera, light or roughness moves pixels by that much or more)."""
+    if row is None:
+        pytest.skip(f"corpus not found at {CORPUS}")
+    scene = sceneport.read(entry_path(row))
+    v4 = sceneport.write(scene, tmp_path / "v4", "pbrt-v4")
+    back = to_mitsuba(sceneport.read(v4.main_file, "pbrt-v4"), tmp_path / "back")
+    as_ggx = sceneport.read(entry_path(row))
+    assert _as_ggx(as_ggx) > 0, "no Beckmann roughness in this scene: nothing to decompose"
+    ggx = to_mitsuba(as_ggx, tmp_path / "ggx")
+    spp = 16
+    img_ggx = render_mitsuba(ggx, 32, spp, seed=1).image
+    img_back = render_mitsuba(back, 32, spp, seed=1).image
+    floor = mean_abs_diff(img_ggx, render_mitsuba(ggx, 32, spp, seed=2).image)
+    err = mean_abs_diff(img_back, img_ggx)
+    report(f"{row['path']} (as GGX, same seed)", err, floor, ratio(img_back, img_ggx))
+    assert img_ggx.mean() > 1e-3
+    assert err <= 0.02 * floor
 
 
 @pytest.mark.parametrize("row", corpus_params("mitsuba-0.6"))

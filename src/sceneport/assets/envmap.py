@@ -80,15 +80,14 @@ which `default_equal_area_size` also gives for 2:1 power-of-two maps.
 Round trip equirect -> equal-area -> equirect at the default sizes, smooth
 map: mean relative error 1.8e-4 at 256x128 and 3.4e-5 at 1024x512 (max 0.5%,
 in the south-pole row, which the square spreads over its four corners).
-Speed (2 cores, 4x4 sub-samples): 2048x1024 -> 2048^2 in ~7 s, and back in
-~5 s.
+Speed (2 cores, 4x4 sub-samples): 2048x1024 -> 2048^2 in ~3.9 s (sub-sample
+positions in float32), and back in ~5 s.
 """
 
 from __future__ import annotations
 
 import math
 import os
-from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 
@@ -523,14 +522,14 @@ def default_equirect_width(size: int) -> int:
     return max(2, int(size))
 
 
-def _strata(samples: int, rng: np.random.Generator, shape: tuple[int, ...]):
+def _strata(samples: int, rng: np.random.Generator, shape: tuple[int, ...], dtype=np.float64):
     """Jittered stratified offsets in [0, 1)^2, shape ``shape + (samples**2,)``."""
     k = np.arange(samples * samples)
-    sx = (k % samples).astype(np.float64)
-    sy = (k // samples).astype(np.float64)
-    jx = rng.random(shape + (samples * samples,))
-    jy = rng.random(shape + (samples * samples,))
-    return (sx + jx) / samples, (sy + jy) / samples
+    sx = (k % samples).astype(dtype)
+    sy = (k // samples).astype(dtype)
+    jx = rng.random(shape + (samples * samples,), dtype=dtype)
+    jy = rng.random(shape + (samples * samples,), dtype=dtype)
+    return (sx + jx) / dtype(samples), (sy + jy) / dtype(samples)
 
 
 def _renormalize(out: np.ndarray, target: np.ndarray, mapping: str) -> None:
@@ -560,6 +559,7 @@ def _run_rows(nrows: int, ncols: int, samples: int, seed: int, fill) -> None:
         for job in jobs:
             one(job)
     else:
+        from concurrent.futures import ThreadPoolExecutor  # large maps only (start-up time)
         with ThreadPoolExecutor(max_workers=workers) as pool:
             list(pool.map(one, jobs))
 
@@ -581,12 +581,15 @@ def equirect_to_equal_area(img, size: int | None = None, *, samples: int = 4,
     samples = max(1, int(samples))
     out = np.empty((n, n, c), dtype=src.dtype)
     planes = _planes(src)
-    cols = np.arange(n, dtype=np.float64)[None, :, None]
+    # float32 sub-sample positions: 1.6x faster than float64 (the square's
+    # coordinates need 1/(n * samples), far above float32's 6e-8)
+    f32 = np.float32
+    cols = np.arange(n, dtype=f32)[None, :, None]
 
     def fill(j0: int, j1: int, rng: np.random.Generator) -> None:
-        ox, oy = _strata(samples, rng, (j1 - j0, n))
-        px = (cols + ox) / n
-        py = (np.arange(j0, j1, dtype=np.float64)[:, None, None] + oy) / n
+        ox, oy = _strata(samples, rng, (j1 - j0, n), f32)
+        px = (cols + ox) / f32(n)
+        py = (np.arange(j0, j1, dtype=f32)[:, None, None] + oy) / f32(n)
         u, v = _square_to_equirect_uv(px, py)
         for k, acc in enumerate(_bilerp_equirect(planes, h, w, u, v)):
             out[j0:j1, :, k] = acc.mean(axis=-1)

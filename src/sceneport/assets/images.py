@@ -117,6 +117,33 @@ def read_image(path) -> np.ndarray:
     return _to_rgb32(img)
 
 
+def image_size(path) -> tuple[int, int] | None:
+    """(width, height) of an image from its header only (readers check
+    sizes without decoding a large map); None when it cannot be told."""
+    p = Path(path)
+    ext = p.suffix.lower()
+    try:
+        if ext == ".exr":
+            import OpenEXR
+            lo, hi = OpenEXR.File(str(p), header_only=True).header()["dataWindow"]
+            return int(hi[0] - lo[0] + 1), int(hi[1] - lo[1] + 1)
+        if ext == ".pfm":
+            tokens = p.read_bytes()[:256].split()
+            return int(tokens[1]), int(tokens[2])
+        if ext in (".hdr", ".rgbe", ".pic"):
+            with open(p, "rb") as fh:
+                for line in fh:
+                    words = line.split()
+                    if len(words) == 4 and words[0] in (b"-Y", b"+Y"):
+                        return int(words[3]), int(words[1])
+            return None
+        from PIL import Image
+        with Image.open(p) as im:  # lazy: the header only
+            return im.size
+    except Exception:  # noqa: BLE001 - unreadable here; read_image reports it when the pixels are needed
+        return None
+
+
 def write_image(path, array, *, half: bool = False) -> None:
     """Write ``array`` (``(h, w)``, ``(h, w, 1)``, ``(h, w, 3)`` or
     ``(h, w, 4)``; alpha dropped, grey repeated to RGB except for PFM) to

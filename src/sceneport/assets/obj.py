@@ -754,19 +754,11 @@ class _Reindex:
         return ids[rank]
 
 
-def _compact(mesh: dict, tri: np.ndarray) -> dict:
-    """The triangles `tri` of `mesh` with only the vertices they use."""
-    idx = mesh["indices"][tri]
-    used, inv = np.unique(idx.ravel(), return_inverse=True)
-    out = {"positions": mesh["positions"][used], "indices": inv.reshape(-1, 3).astype(mesh["indices"].dtype),
-           "normals": None if mesh["normals"] is None else mesh["normals"][used],
-           "uvs": None if mesh["uvs"] is None else mesh["uvs"][used], "face_ids": None}
-    return out
-
-
 def read_obj_parts(path, info: dict | None = None) -> list[tuple[str | None, str | None, dict]]:
     """The OBJ file split by (material, group), in order of first appearance;
-    each part a mesh dict (positions, indices, normals, uvs, face_ids)."""
+    each part a mesh dict (positions, indices, normals, uvs; tangents and
+    face_ids None): passes/meshes.triangle_subset."""
+    from ..passes.meshes import triangle_subset
     mesh = read_obj(path, info)
     key = (mesh["face_materials"].astype(np.int64) + 1) * (len(mesh["groups"]) + 1) + mesh["face_groups"] + 1
     # triangles grouped by key with one stable sort (file order kept within a part)
@@ -779,5 +771,5 @@ def read_obj_parts(path, info: dict | None = None) -> list[tuple[str | None, str
         mi, gi = k // (len(mesh["groups"]) + 1) - 1, k % (len(mesh["groups"]) + 1) - 1
         tri = order[bounds[j]:bounds[j + 1]]
         parts.append((mesh["materials"][mi] if mi >= 0 else None, mesh["groups"][gi] if gi >= 0 else None,
-                      _compact(mesh, tri)))
+                      triangle_subset(mesh, tri)))
     return parts

@@ -141,6 +141,8 @@ def _dtype(name: str, line: int) -> np.dtype:
 
 def _parse_header(data: bytes) -> _Header:
     if not (data[:3] == b"ply" and data[3:4] in (b"\n", b"\r", b" ", b"\t")):
+        if data[:40] == b"version https://git-lfs.github.com/spec/":  # e.g. LuxCoreTestScenes' meshes
+            raise _Bad("not a PLY file but a Git LFS pointer to it (fetch it with 'git lfs pull')", 1)
         raise _Bad("not a PLY file (it does not start with the line 'ply')", 1)
     m = _END_HEADER.search(data)
     if m is None:

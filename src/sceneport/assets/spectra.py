@@ -42,6 +42,7 @@ Blackbody. Each renderer's normalisation of a ``blackbody`` emitter
 
 from __future__ import annotations
 
+import math
 import os
 from functools import lru_cache
 
@@ -49,7 +50,7 @@ import numpy as np
 
 from ..diagnostics import SceneError, SourceLoc
 from ..formats.pbrt.spectra_data import GLASS_ETA, METAL_RGB
-from ..scene.spectra import blackbody_peak_over_luminance, planck, wyman_xyz
+from ..scene.spectra import RGB, blackbody_peak_over_luminance, planck, wyman_xyz
 from .data import HERE as DATA_DIR
 from .data import mitsuba_data_dir
 
@@ -281,6 +282,34 @@ def normal_reflectance(eta, k) -> np.ndarray:
     n = np.asarray(eta, dtype=np.float64)
     kk = np.asarray(k, dtype=np.float64)
     return ((n - 1) ** 2 + kk ** 2) / ((n + 1) ** 2 + kk ** 2)
+
+
+def conductor_k_for_reflectance(r):
+    """The k that gives a conductor of index 1 the normal-incidence
+    reflectance `r` (a number or RGB): R = k^2 / (4 + k^2)."""
+    def one(x):
+        x = min(max(float(x), 0.0), 0.9999)
+        return 2 * math.sqrt(x) / math.sqrt(1 - x)
+    if isinstance(r, (int, float)):
+        return one(r)
+    return RGB(one(r.r), one(r.g), one(r.b))
+
+
+def coated_conductor_k(eta: RGB, k: RGB, coat: float, crossing: float) -> RGB:
+    """Per channel, the k that gives a conductor of index `eta` in air the
+    normal-incidence reflectance of the same conductor under a smooth coat of
+    index `coat` (the adding equation of two smooth interfaces: R = r + (1 -
+    r)^2 R_m A^2 / (1 - r R_m A^2), r the coat's Fresnel, R_m the metal's
+    against index `coat`, A = `crossing` the transmittance of one crossing of
+    the layer). When even k = 0 is too bright for that eta (k^2 < 0), k = 0
+    is written, the closest that eta gets."""
+    n, kk = np.array(eta.as_tuple()), np.array(k.as_tuple())
+    r = ((coat - 1) / (coat + 1)) ** 2
+    r_m = normal_reflectance(n / coat, kk / coat)
+    a2 = crossing * crossing
+    total = r + (1 - r) ** 2 * r_m * a2 / (1 - r * r_m * a2)
+    k2 = (total * (n + 1) ** 2 - (n - 1) ** 2) / (1 - total)
+    return RGB(*(float(x) for x in np.sqrt(np.maximum(k2, 0.0))))
 
 
 # ------------------------------------------------------------------ blackbody

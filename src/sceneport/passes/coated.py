@@ -32,11 +32,18 @@ unit kd; pbrt-v4 gets the base whose layered albedo is the source's. The
 specular lobes (each the coat's Fresnel-weighted microfacet reflection) are
 left as written. Mitsuba's `specular_sampling_weight` only steers sampling
 (roughplastic.cpp) and changes no expected value.
+
+pbrt-v3 plastic and uber need no albedo matching in Mitsuba: their
+uncoupled sum is a blendbsdf of a diffuse and a k-0 conductor
+(`pbrt_v3_blend`), exact but for Mitsuba's uncorrelated shadowing
+(tests/test_pbrt_v3_plastic.py); roughplastic is the fallback when a
+textured part cannot be scaled.
 """
 
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 from functools import lru_cache
 
 import numpy as np
@@ -263,3 +270,74 @@ def coat_alpha(r: M.Roughness) -> float:
             return v3_roughness_to_alpha(a)
         return float(a)
     return (one(r.alpha_u) + one(r.alpha_v)) / 2
+
+
+# ------------------------------------------------------------- pbrt-v3 plastic/uber as a blend
+
+PLASTIC_FRESNEL_ETA = 1 / 1.5
+"""pbrt-v3 plastic.cpp's coat Fresnel is FresnelDielectric(1.5, 1): FrDielectric
+with light on the 1.5 side, i.e. relative index 1/1.5, which reflects totally
+beyond 41.8 degrees from the half vector (rs_pbrt src/materials/plastic.rs
+the same). uber.cpp's is FresnelDielectric(1, eta): relative index eta."""
+
+
+@dataclass(frozen=True)
+class Pbrt3Blend:
+    """pbrt-v3 plastic/uber's lobes, Kd / pi + Ks F(wi.h) D G / (4 cos_i cos_o)
+    with no coupling (pbrt-v3 materials/plastic.cpp, uber.cpp), as a convex
+    blend (1 - weight) diffuse + weight conductor (mitsuba3 and 0.6
+    blendbsdf.cpp: weight selects the second bsdf; both sample the second
+    with probability weight). The diffuse reflectance is Kd * diffuse_scale,
+    the conductor's specular_reflectance Ks * specular_scale, so the blend's
+    sum is pbrt's exactly. The conductor's complex index (fresnel_eta, k 0)
+    gives the dielectric Fresnel: mitsuba3 include/mitsuba/render/fresnel.h
+    fresnel_conductor (0.6 libcore/util.cpp fresnelConductorExact) with k 0
+    is FrDielectric of relative index eta, total internal reflection
+    included when eta < 1 (a = safe_sqrt of a negative number: 0, R = 1)."""
+
+    weight: float
+    diffuse_scale: float
+    specular_scale: float
+    fresnel_eta: float
+
+
+def pbrt_v3_blend(m: M.CoatedDiffuse, kd_max: float, ks_max: float) -> Pbrt3Blend | None:
+    """The blend of `m` (model "pbrt-v3-plastic" or "pbrt-v3-uber") for a
+    Kd and a Ks whose largest channels are `kd_max`, `ks_max` (1 for a
+    texture: only the sampling split depends on them). The weight is the
+    specular share of Kd + Ks, so both scaled reflectances peak at
+    kd_max + ks_max. None for another model, a textured uber eta, or a
+    material without both lobes (then a plain diffuse or conductor does)."""
+    if m.model == "pbrt-v3-plastic":
+        eta = PLASTIC_FRESNEL_ETA
+    elif m.model == "pbrt-v3-uber" and isinstance(m.eta, (int, float)) and m.eta > 0:
+        eta = float(m.eta)
+    else:
+        return None
+    if kd_max <= 0 or ks_max <= 0:
+        return None
+    w = ks_max / (kd_max + ks_max)
+    return Pbrt3Blend(weight=w, diffuse_scale=1 / (1 - w), specular_scale=1 / w, fresnel_eta=eta)
+
+
+def pbrt_v3_alpha(r: M.Roughness) -> M.Roughness:
+    """pbrt-v3's microfacet lobe is never smooth: TrowbridgeReitzDistribution
+    takes max(0.001, alpha) (pbrt-v3 core/microfacet.h; rs_pbrt
+    src/core/microfacet.rs the same). Written as such it also keeps a delta
+    lobe out of Mitsuba 3's blendbsdf, whose sample() mixes a delta pdf with
+    the diffuse one (mitsuba3 src/bsdfs/blendbsdf.cpp; measured 1.13-1.18x
+    too bright on a smooth uber)."""
+    def one(a):
+        return max(float(a), 0.001) if isinstance(a, (int, float)) else a
+    return M.Roughness(one(r.alpha_u), one(r.alpha_v), r.distribution, r.remap)
+
+
+def pbrt_v3_from_blend(weight: float, fresnel_eta: float) -> tuple[str, float, float, float]:
+    """The inverse of `pbrt_v3_blend` for a reader: (model, coat eta, factor
+    on the diffuse reflectance, factor on the specular reflectance) of the
+    pbrt-v3 material that a blend of `weight` with a k-0 conductor of
+    `fresnel_eta` is. Plastic's Fresnel is relative index 1/1.5; any other
+    index is uber's FresnelDielectric(1, eta)."""
+    if abs(fresnel_eta - PLASTIC_FRESNEL_ETA) < 1e-4:
+        return "pbrt-v3-plastic", 1.5, 1 - weight, weight
+    return "pbrt-v3-uber", fresnel_eta, 1 - weight, weight

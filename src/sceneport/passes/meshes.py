@@ -17,8 +17,6 @@ ten). `share_meshes` makes shapes with the same mesh hold the same object:
 
 from __future__ import annotations
 
-import hashlib
-
 import numpy as np
 
 from ..diagnostics import Diagnostics
@@ -45,9 +43,33 @@ def as_triangle_mesh(shape: S.Shape, mesh: S.MeshData) -> S.TriangleMesh:
     return S.TriangleMesh(**{f.name: getattr(shape, f.name) for f in dataclasses.fields(S.Shape)}, mesh=mesh)
 
 
+def triangle_subset(mesh, triangles) -> dict:
+    """Some triangles of a mesh with only the vertices they use.
+
+    `mesh` is a `MeshData` or a dict of its arrays (missing keys are None);
+    `triangles` picks the triangles, as a bool per triangle or as their
+    numbers (in the order wanted). Returns a dict of the `MeshData` arrays:
+    the vertices used, in their original order; ``indices`` renumbered, in
+    the dtype of the input's; ``face_ids`` of the triangles kept; None for
+    an array the mesh does not have. Used where a reader splits one mesh
+    into several shapes (by material, by medium side)."""
+    get = mesh.get if isinstance(mesh, dict) else (lambda name: getattr(mesh, name))
+    indices = np.asarray(get("indices")).reshape(-1, 3)
+    kept = indices[triangles]
+    used, local = np.unique(kept.ravel(), return_inverse=True)
+    out = {"indices": local.reshape(-1, 3).astype(indices.dtype)}
+    for name in ("positions", "normals", "uvs", "tangents"):
+        a = get(name)
+        out[name] = None if a is None else np.asarray(a)[used]
+    face_ids = get("face_ids")
+    out["face_ids"] = None if face_ids is None else np.asarray(face_ids)[triangles]
+    return out
+
+
 def mesh_key(mesh: S.MeshData) -> tuple:
     if not mesh.loaded and mesh.source_file and mesh.source_format == "ply":
         return ("ply-file", mesh.source_file)
+    import hashlib  # only meshes that may be equal are hashed (start-up time)
     h = hashlib.sha256()
     for name in S.MeshData._FIELDS:
         a = getattr(mesh, name)

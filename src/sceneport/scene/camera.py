@@ -13,9 +13,11 @@ Field of view: `fov` in degrees along `fov_axis`, one of ``"x"``, ``"y"``,
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import field
 
 import numpy as np
+
+from .modelclass import dataclass  # dataclasses.dataclass, cheaper to create (see modelclass.py)
 
 
 @dataclass

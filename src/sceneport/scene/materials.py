@@ -12,9 +12,10 @@ Conventions:
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import field
 from typing import Any
 
+from .modelclass import dataclass  # dataclasses.dataclass, cheaper to create (see modelclass.py)
 from .textures import Value
 
 
@@ -190,6 +191,11 @@ class Principled(Material):
     flatness: Value = 0.0
     thin: bool = False
     scatter_distance: Value = 0.0
+    # Which BRDF the numbers mean: "disney" (Burley 2015, as Mitsuba 3's
+    # principled evaluates it), or "gltf" (glTF 2.0 Appendix B: Lambert
+    # diffuse weighted by 1 - Schlick F, GGX specular with F0 0.04; metals
+    # Schlick of the base colour). Writers choose the closest target BSDF.
+    model: str = "disney"
 
 
 @dataclass

@@ -8,11 +8,12 @@ with asymmetry `g` (0 is isotropic). A `preset` names a measured medium
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import field
 from typing import Any
 
 import numpy as np
 
+from .modelclass import dataclass  # dataclasses.dataclass, cheaper to create (see modelclass.py)
 from .spectra import Spectrum
 
 

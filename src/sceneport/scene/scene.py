@@ -2,13 +2,14 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import field
 
 from ..diagnostics import Diagnostics
 from .camera import RenderOptions
 from .lights import Light
 from .materials import Material
 from .media import Medium
+from .modelclass import dataclass  # dataclasses.dataclass, cheaper to create (see modelclass.py)
 from .shapes import Instance, ObjectGroup, Shape
 from .textures import Texture
 

@@ -24,12 +24,13 @@ Conventions:
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import field
 from typing import Any, Callable
 
 import numpy as np
 
 from .lights import AreaEmission
+from .modelclass import dataclass  # dataclasses.dataclass, cheaper to create (see modelclass.py)
 from .textures import Value
 
 
@@ -97,8 +98,12 @@ class MeshData:
 
     def load(self) -> "MeshData":
         if self._loader is not None:
-            loader, self._loader = self._loader, None
-            self._set(loader())
+            # the loader is dropped only once it succeeded: a missing or broken
+            # file raises its SceneError on every access, not once and then
+            # leaves an empty mesh behind (second target of a conversion)
+            arrays = self._loader()
+            self._loader = None
+            self._set(arrays)
         return self
 
     @property

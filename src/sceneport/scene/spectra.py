@@ -12,10 +12,11 @@ formats map their presets to it and writers map it back to their own presets.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 from typing import Union
 
 import numpy as np
+
+from .modelclass import dataclass  # dataclasses.dataclass, cheaper to create (see modelclass.py)
 
 
 @dataclass(frozen=True)

@@ -11,9 +11,10 @@ The uv transform of an image or checkerboard is ``uv' = (su*u + du, sv*v + dv)``
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import field
 from typing import Any, Union
 
+from .modelclass import dataclass  # dataclasses.dataclass, cheaper to create (see modelclass.py)
 from .spectra import Spectrum
 
 

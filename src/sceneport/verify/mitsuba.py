@@ -4,8 +4,8 @@ Used by tests and by `sceneport verify`. The film is resized after loading
 (``sensor.film.size`` through `mi.traverse`, which the sensor picks up in its
 ``parameters_changed``), so that any Mitsuba 3 file renders at a chosen size
 without editing it or its includes; the sample count and seed go to
-`mi.render`. Mitsuba 3 itself decides the integrator, filter and everything
-else in the file.
+`mi.render`. Mitsuba 3 itself decides the integrator (unless the caller
+overrides it), filter and everything else in the file.
 """
 
 from __future__ import annotations
@@ -43,13 +43,17 @@ def _mitsuba(variant: str):
 
 def render_mitsuba(path, width: int | None = None, spp: int = 16, seed: int = 0,
                    variant: str = DEFAULT_VARIANT, threads: int = 2, height: int | None = None,
-                   defines: dict[str, str] | None = None) -> Render:
+                   defines: dict[str, str] | None = None,
+                   integrator: dict | None = None) -> Render:
     """Render the Mitsuba 3 XML `path`: `width` pixels wide and `height` high
     (None: the file's aspect ratio kept; no width: the file's own size), `spp`
     samples per pixel, `seed`. The field of view is the file's: Mitsuba
     recomputes it for the new aspect ratio along its `fov_axis`. `threads`
     above 1 lets Mitsuba load the file in parallel (rendering uses Mitsuba's
     own thread pool). `defines` are the file's `$name` values (Mitsuba's -D).
+    `integrator`, a Mitsuba dict such as ``{"type": "ptracer", "max_depth": 6}``,
+    replaces the file's integrator for this render (e.g. light tracing for
+    caustics from a delta light, or an `aov` render).
     Returns the linear RGB image and the time it took. Mitsuba's own errors
     (unknown plugin, unused property, missing file) propagate as they are."""
     path = os.fspath(path)
@@ -67,7 +71,8 @@ def render_mitsuba(path, width: int | None = None, spp: int = 16, seed: int = 0,
             params["film.crop_size"] = mi.ScalarVector2u(width, height)
             params["film.crop_offset"] = mi.ScalarPoint2u(0, 0)
             params.update()
-        img = mi.render(scene, sensor=sensor, spp=spp, seed=seed)
+        override = mi.load_dict(integrator) if integrator is not None else None
+        img = mi.render(scene, sensor=sensor, spp=spp, seed=seed, integrator=override)
         arr = np.array(img, dtype=np.float32)
         seconds = time.perf_counter() - t0
     if arr.ndim == 2:

@@ -71,6 +71,13 @@ def _mitsuba06(scene_file, workdir, width, spp, seed):
 
     from .rs_pbrt import stage
     root = ET.fromstring(Path(scene_file).read_bytes())
+    # 0.6 bitmap.cpp filters "ewa"/"trilinear"; Mitsuba 3 only "bilinear"/"nearest"
+    for el in root.iter("string"):
+        if el.get("name") in ("filterType", "filter_type") and el.get("value") in ("ewa", "trilinear"):
+            el.set("value", "bilinear")
+    for el in root.iter("texture"):  # 0.6 bitmap's EWA setting; Mitsuba 3 rejects it
+        for child in [c for c in el if c.get("name") == "maxAnisotropy"]:
+            el.remove(child)
     for tag, swaps in _MITSUBA06_SWAPS.items():
         for el in root.iter(tag):
             el.set("type", swaps.get(el.get("type", ""), el.get("type", "")))

@@ -17,7 +17,8 @@ from ...scene.spectra import RGB
 
 FORMAT = "gltf"
 READ = {"KHR_materials_clearcoat", "KHR_materials_sheen", "KHR_materials_specular", "KHR_materials_volume",
-        "KHR_materials_unlit"}
+        "KHR_materials_unlit", "KHR_materials_anisotropy", "KHR_materials_iridescence", "KHR_materials_dispersion",
+        "KHR_materials_diffuse_transmission"}
 
 
 def lower(r, ext: dict, p: M.Principled, index: int, m, base_factor) -> M.Material:
@@ -35,6 +36,15 @@ def lower(r, ext: dict, p: M.Principled, index: int, m, base_factor) -> M.Materi
         _clearcoat(r, ext["KHR_materials_clearcoat"], p, name)
     if "KHR_materials_sheen" in ext:
         _sheen(r, ext["KHR_materials_sheen"], p, name)
+    if "KHR_materials_anisotropy" in ext:
+        _anisotropy(r, ext["KHR_materials_anisotropy"], p, name)
+    if "KHR_materials_iridescence" in ext:
+        _iridescence(r, ext["KHR_materials_iridescence"], name)
+    if "KHR_materials_dispersion" in ext:
+        _dispersion(r, ext["KHR_materials_dispersion"], p, name)
+    if "KHR_materials_diffuse_transmission" in ext:
+        _diffuse_transmission(r, ext["KHR_materials_diffuse_transmission"], p, name, base_factor,
+                              "KHR_materials_volume" in ext)
     if "KHR_materials_volume" in ext:
         _volume(r, ext["KHR_materials_volume"], p, name, index)
     elif not _is_zero(p.spec_trans):
@@ -131,6 +141,84 @@ def _sheen(r, o, p: M.Principled, name: str) -> None:
               + f"; sheenRoughnessFactor {rough:g} has no principled counterpart", r.loc(o))
 
 
+def _anisotropy(r, o, p: M.Principled, name: str) -> None:
+    """KHR_materials_anisotropy: GGX alphas alpha_t = mix(a, 1, strength^2)
+    along the (rotated) tangent and alpha_b = a across it, a = roughness^2.
+    Principled's are a / aspect and a * aspect with aspect =
+    sqrt(1 - 0.9 anisotropic) (mitsuba3 src/bsdfs/principledhelpers.h
+    calc_dist_params), so anisotropic = (1 - alpha_b / alpha_t) / 0.9 and the
+    roughness becomes that of the alphas' geometric mean."""
+    what = f"material '{name}' KHR_materials_anisotropy"
+    strength = r.number(o, "anisotropyStrength", 0.0)
+    rotation = r.number(o, "anisotropyRotation", 0.0)
+    if "anisotropyTexture" in o:
+        o.take("anisotropyTexture")
+        _note(r, "dropped", f"{what}: anisotropyTexture (direction and strength per texel) dropped; "
+              "anisotropyStrength is used along the tangent", r.loc(o, "anisotropyTexture"))
+    if strength == 0.0:
+        return
+    if not isinstance(p.roughness, (int, float)):
+        _note(r, "dropped", f"{what}: strength {strength:g} dropped: the roughness is a texture", r.loc(o))
+        return
+    alpha = p.roughness ** 2
+    alpha_t = alpha + (1.0 - alpha) * strength ** 2
+    if alpha_t <= 0.0:
+        return
+    ratio = alpha / alpha_t
+    p.anisotropic = min(max((1.0 - ratio) / 0.9, 0.0), 1.0)
+    p.roughness = math.sqrt(math.sqrt(alpha_t * alpha))
+    clamped = " (clamped: principled's alphas differ by 10x at most)" if ratio < 0.1 else ""
+    _note(r, "approximated", f"{what}: alphas ({alpha_t:.3g}, {alpha:.3g}) as principled anisotropic "
+          f"{p.anisotropic:.3g} and roughness {p.roughness:.3g}{clamped}, along the mesh's tangent"
+          + (f"; anisotropyRotation {rotation:g} dropped" if rotation else ""), r.loc(o))
+
+
+def _iridescence(r, o, name: str) -> None:
+    """KHR_materials_iridescence: a thin-film interference layer; no material
+    of the model (nor principled in pbrt, Mitsuba or LuxCore) has one."""
+    what = f"material '{name}' KHR_materials_iridescence"
+    factor = r.number(o, "iridescenceFactor", 0.0)
+    ior = r.number(o, "iridescenceIor", 1.3)
+    lo = r.number(o, "iridescenceThicknessMinimum", 100.0)
+    hi = r.number(o, "iridescenceThicknessMaximum", 400.0)
+    for k in ("iridescenceTexture", "iridescenceThicknessTexture"):
+        o.take(k)
+    if factor:
+        _note(r, "dropped", f"{what}: the thin film (factor {factor:g}, ior {ior:g}, {lo:g}-{hi:g} nm) is dropped: "
+              "the canonical materials have no thin-film interference", r.loc(o))
+
+
+def _dispersion(r, o, p: M.Principled, name: str) -> None:
+    """KHR_materials_dispersion: dispersion = 20 / Abbe number of the
+    transmitted light; the principled eta is one number."""
+    dispersion = r.number(o, "dispersion", 0.0)
+    if dispersion:
+        _note(r, "dropped", f"material '{name}' KHR_materials_dispersion: dispersion {dispersion:g} (Abbe number "
+              f"{20.0 / dispersion:.3g}) dropped: the principled material has one ior, {p.eta}", r.loc(o))
+
+
+def _diffuse_transmission(r, o, p: M.Principled, name: str, base_factor, has_volume: bool) -> None:
+    """KHR_materials_diffuse_transmission: the diffuse lobe split into
+    (1 - factor) Lambertian reflection and `factor` Lambertian transmission
+    tinted by diffuseTransmissionColorFactor. Burley's thin principled has
+    the same split with diff_trans in [0, 2], diff_trans / 2 transmitted
+    (pbrt-v3 src/materials/disney.cpp: dt = diffTrans / 2; Mitsuba 3
+    principledthin), tinted by the base colour."""
+    what = f"material '{name}' KHR_materials_diffuse_transmission"
+    factor = r.number(o, "diffuseTransmissionFactor", 0.0)
+    colour = r.floats(o, "diffuseTransmissionColorFactor", 3, [1.0, 1.0, 1.0])
+    _drop_textures(r, o, what, ("diffuseTransmissionTexture", "diffuseTransmissionColorTexture"))
+    if not factor:
+        return
+    p.diff_trans = 2.0 * factor
+    if not has_volume:
+        p.thin = True  # KHR_materials_volume README: without a volume the surface is a thin wall
+    tint = "" if colour == list(base_factor[:3]) else \
+        f"; the transmitted light is tinted by the base colour, not diffuseTransmissionColorFactor {colour}"
+    _note(r, "approximated", f"{what}: a principled diff_trans {p.diff_trans:g} ({factor:g} of the diffuse light "
+          "transmitted" + (", thin-walled" if p.thin else ", into the volume") + f"){tint}", r.loc(o))
+
+
 def _volume(r, o, p: M.Principled, name: str, index: int) -> None:
     """KHR_materials_volume: the mesh encloses an absorbing medium; light
     keeps attenuationColor after attenuationDistance, so sigma_a =
@@ -149,7 +237,7 @@ def _volume(r, o, p: M.Principled, name: str, index: int) -> None:
         p.thin = True
         _note(r, "approximated", f"{what}: thicknessFactor 0 is a thin-walled material; no medium", r.loc(o), "note")
         return
-    if _is_zero(p.spec_trans):
+    if _is_zero(p.spec_trans) and _is_zero(p.diff_trans):
         _note(r, "dropped", f"{what}: the material transmits no light, so its volume is not seen; no medium",
               r.loc(o))
         return

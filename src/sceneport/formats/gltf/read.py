@@ -23,15 +23,25 @@ Conventions mapped to the canonical model:
   the texture's uv mapping (no rotation in the model); alphaMode MASK/BLEND:
   the shapes' cut-out `alpha`; normalTexture: the material's normal map;
   occlusionTexture: dropped (a path tracer computes occlusion).
-- Sparse accessors are applied; skins, morph targets and animations are
-  reported dropped (a still scene is read).
+- Sparse accessors are applied. A mesh is posed as a viewer shows the file
+  without playing it (deform.py): morph targets at the default weights
+  (node.weights, else mesh.weights, else 0; spec 3.7.2.2), then skinned by
+  its joints at the nodes' rest transforms (spec 3.7.3; the skinned mesh's
+  node transform is ignored, the posed positions are in world space).
+  Animations are not played: the rest pose is what three.js's GLTFLoader
+  shows until a clip plays (Blender's importer instead shows animations[0]
+  at its start); the diagnostic says so.
 - KHR_lights_punctual: point and spot in candela, directional in lux,
   divided by 683 lm/W into the renderer's W/sr and W/m^2, as Blender's
   glTF exporter (default "Standard" mode) converts watts (see `light`).
 - KHR_draco_mesh_compression (draco.py, DracoPy), KHR_mesh_quantization
   (integer and normalized accessors everywhere), the uv set a material's
   textures name (texCoord); KHR_materials_clearcoat, _sheen, _specular,
-  _volume, _unlit (material_extensions.py). EXT_meshopt_compression is not
+  _volume, _unlit, _anisotropy, _diffuse_transmission; _iridescence and
+  _dispersion reported dropped (material_extensions.py);
+  KHR_materials_variants: the default materials; EXT_texture_webp
+  (Pillow, converted to PNG for the writers); KHR_texture_basisu: the
+  fallback `source` (KTX2 is not decoded). EXT_meshopt_compression is not
   decoded (no maintained Python decoder): a SceneError when the file
   needs it, its uncompressed fallback when it has one.
 """
@@ -40,12 +50,15 @@ from __future__ import annotations
 
 import atexit
 import base64
+import functools
+import io
 import math
 import os
 import shutil
 import struct
 import tempfile
 import urllib.parse
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -58,7 +71,7 @@ from ...scene import textures as T
 from ...scene.scene import Scene
 from ...scene.spectra import RGB
 from ..jsonloc import JObject, parse
-from . import draco, material_extensions
+from . import deform, draco, material_extensions
 
 FORMAT = "gltf"
 _COMPONENTS = {5120: "i1", 5121: "u1", 5122: "<i2", 5123: "<u2", 5125: "<u4", 5126: "<f4"}
@@ -66,7 +79,8 @@ _NORMALIZE = {5120: 127.0, 5121: 255.0, 5122: 32767.0, 5123: 65535.0}
 _WIDTH = {"SCALAR": 1, "VEC2": 2, "VEC3": 3, "VEC4": 4, "MAT2": 4, "MAT3": 9, "MAT4": 16}
 _EXTENSIONS = {"KHR_materials_emissive_strength", "KHR_materials_ior", "KHR_materials_transmission",
                "KHR_lights_punctual", "KHR_texture_transform", "KHR_draco_mesh_compression",
-               "KHR_mesh_quantization", *material_extensions.READ}
+               "KHR_mesh_quantization", "KHR_materials_variants", "EXT_texture_webp", "KHR_texture_basisu",
+               *material_extensions.READ}
 LUMENS_PER_WATT = 683.0  # photometric to radiometric, as Blender's glTF exporter converts (see `light`)
 _IGNORED = ("extras", "name")  # free-form data and names: consumed without meaning
 
@@ -80,6 +94,12 @@ def _normalized(values: np.ndarray, ctype: int) -> np.ndarray:
     return np.maximum(values.astype(np.float64) / _NORMALIZE[ctype], -1.0)
 
 
+@functools.cache
+def _webp_readable() -> bool:
+    from PIL import features
+    return bool(features.check("webp"))
+
+
 def _quat_matrix(q) -> np.ndarray:
     x, y, z, w = q
     return np.array([
@@ -87,6 +107,16 @@ def _quat_matrix(q) -> np.ndarray:
         [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
         [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
     ])
+
+
+@dataclass
+class Pose:
+    """How a node shows its mesh (spec 3.7.2.2, 3.7.3): its morph `weights`
+    (None: the mesh's own) and, for a skinned node, the skin's joint matrices."""
+
+    weights: list[float] | None = None
+    weights_at: SourceLoc | None = None
+    joints: np.ndarray | None = None  # (joints, 4, 4): globalTransform(joint) * inverseBindMatrix
 
 
 class _Reader:
@@ -110,6 +140,10 @@ class _Reader:
         self.material_uv_set: dict[int, int] = {}  # the TEXCOORD_n its textures read
         self.uv_sets: dict[int, str] = {}  # texCoord -> the first texture reading it, of the material being read
         self.embedded_dir: str | None = None
+        self.parents: dict[int, int] = {}  # node -> its parent
+        self.skins: dict[int, np.ndarray] = {}  # skin -> joint matrices
+        self.tangent_noted = self.variants_noted = False
+        self.variant_list: list = []  # KHR_materials_variants names
 
     # ------------------------------------------------------------ helpers
     def loc(self, o, key: str | None = None) -> SourceLoc:
@@ -395,9 +429,7 @@ class _Reader:
         if key in self.texture_names:
             return T.TextureRef(self.texture_names[key])
         t = self.item("textures", index, self.loc(ti, "index"))
-        source = t.take("source")
-        if source is None:
-            raise SceneError(f"textures[{index}] has no source image", self.loc(t))
+        source = self.texture_source(t, index)
         img = self.item("images", source, self.loc(t, "source"))
         filename = self.image_file(img, source)
         name = f"texture-{index}-{encoding}" + ("" if kind == "spectrum" else f"-{kind}") \
@@ -436,15 +468,56 @@ class _Reader:
         texcoord = tt.take("texCoord", texcoord)  # overrides the textureInfo's
         return T.UVMapping(su=su, sv=sv, du=ou, dv=1.0 - sv - ov), texcoord
 
+    def texture_source(self, t: JObject, index: int):
+        """The image a texture shows (spec 3.8.2 `source`), or the one its
+        EXT_texture_webp names. KHR_texture_basisu (KTX2 images) is not
+        decoded: its `source`, the non-KTX2 fallback, is read instead."""
+        source = t.take("source")
+        ext = self.obj(t.take("extensions"), "extensions", self.loc(t, "extensions")) if "extensions" in t else {}
+        for k in list(ext):
+            o = self.obj(ext.take(k), k, self.loc(ext, k))
+            if k == "EXT_texture_webp":
+                # EXT_texture_webp README: the WebP image is preferred; `source` is the fallback
+                if _webp_readable():
+                    source = o.take("source")
+                elif source is None:
+                    raise SceneError(f"textures[{index}]: EXT_texture_webp needs Pillow built with WebP", self.loc(o))
+                else:
+                    o.take("source")
+                    self.diags.add("approximated", f"textures[{index}]: this Pillow cannot read WebP; the "
+                                   "fallback image is read", self.loc(o), formats=(FORMAT,))
+            elif k == "KHR_texture_basisu":
+                o.take("source")
+                if source is None:
+                    # no maintained Basis Universal decoder on PyPI (checked: only young single-author
+                    # bindings); the file must be converted first
+                    raise SceneError(f"textures[{index}]: KHR_texture_basisu (KTX2 / Basis Universal) images are "
+                                     "not decoded and the texture has no fallback source; convert the textures "
+                                     "first (e.g. gltf-transform png)", self.loc(ext, k))
+                self.diags.add("approximated", f"textures[{index}]: its KTX2 (KHR_texture_basisu) image is not "
+                               "decoded; the fallback image is read", self.loc(o), severity="note", formats=(FORMAT,))
+            else:
+                self.diags.add("unsupported", f"textures[{index}]: extension {k} is not read", self.loc(o),
+                               formats=(FORMAT,))
+        if source is None:
+            raise SceneError(f"textures[{index}] has no source image", self.loc(t))
+        return source
+
     def image_file(self, img: JObject, index: int) -> str:
         uri = img.take("uri")
         mime = img.take("mimeType", "")
+        if mime == "image/ktx2" or (isinstance(uri, str) and uri.lower().endswith(".ktx2")):
+            raise SceneError(f"images[{index}] is a KTX2 (Basis Universal) image, which is not decoded; convert "
+                             "the textures first (e.g. gltf-transform png)", self.loc(img))
         if uri is not None and not uri.startswith("data:"):
             rel = urllib.parse.unquote(uri)
             full = os.path.join(self.base_dir, rel)
             if not os.path.exists(full):
                 raise SceneError(f"image file not found: '{rel}'", self.loc(img, "uri"))
             self.scene.source_files.append(os.path.abspath(full))
+            if mime == "image/webp" or rel.lower().endswith(".webp"):
+                with open(full, "rb") as f:
+                    return self.webp_as_png(f.read(), img, index)
             return rel
         # An embedded image (data URI or buffer view) becomes a file so that
         # writers can copy it like any other image.
@@ -453,15 +526,37 @@ class _Reader:
             mime = mime or uri[5:].split(";")[0]
         else:
             data, _, _ = self.view_bytes(img.take("bufferView"), self.loc(img, "bufferView"))
+        if mime == "image/webp":
+            return self.webp_as_png(data, img, index)
         ext = {"image/png": ".png", "image/jpeg": ".jpg"}.get(mime, ".png")
+        full = os.path.join(self.extract_dir(), f"image-{index}{ext}")
+        with open(full, "wb") as f:
+            f.write(data)
+        self.diags.add("asset", f"embedded image {index} extracted to {full}", self.loc(img), severity="note",
+                       formats=(FORMAT,))
+        return full
+
+    def extract_dir(self) -> str:
         if self.embedded_dir is None:
             # kept until the process ends, since writers copy images after the read
             self.embedded_dir = tempfile.mkdtemp(prefix="sceneport-gltf-")
             atexit.register(shutil.rmtree, self.embedded_dir, True)
-        full = os.path.join(self.embedded_dir, f"image-{index}{ext}")
-        with open(full, "wb") as f:
-            f.write(data)
-        self.diags.add("asset", f"embedded image {index} extracted to {full}", self.loc(img), severity="note",
+        return self.embedded_dir
+
+    def webp_as_png(self, data: bytes, img: JObject, index: int) -> str:
+        """EXT_texture_webp: a WebP image decoded with Pillow and stored as a
+        lossless PNG (8 bits, alpha kept), since pbrt, Mitsuba and LuxCore
+        read no WebP."""
+        from PIL import Image, UnidentifiedImageError
+        try:
+            with Image.open(io.BytesIO(data)) as im:
+                im.load()
+                im = im.convert("RGBA" if "A" in im.getbands() else "RGB")
+        except (UnidentifiedImageError, OSError) as e:
+            raise SceneError(f"images[{index}]: not a readable WebP image ({e})", self.loc(img)) from None
+        full = os.path.join(self.extract_dir(), f"image-{index}.png")
+        im.save(full, format="PNG")
+        self.diags.add("asset", f"WebP image {index} converted to PNG at {full}", self.loc(img), severity="note",
                        formats=(FORMAT,))
         return full
 
@@ -471,7 +566,7 @@ class _Reader:
             # metallic 1, roughness 1
             name = "gltf-default"
             self.scene.materials.setdefault(name, M.Principled(name=name, base_color=1.0, metallic=1.0,
-                                                                 roughness=1.0))
+                                                                 roughness=1.0, model="gltf"))
             return name
         if index in self.material_names:
             return self.material_names[index]
@@ -480,7 +575,7 @@ class _Reader:
         given = m.get("name")
         name = given if isinstance(given, str) and given and given not in self.scene.materials else f"material-{index}"
         ext = self.extensions(m)
-        p = M.Principled(name=name)
+        p = M.Principled(name=name, model="gltf")  # glTF 2.0 Appendix B's BRDF, not Burley's
         self.uv_sets = {}
         pbr = m.take("pbrMetallicRoughness")
         base_factor = [1.0, 1.0, 1.0, 1.0]
@@ -611,13 +706,22 @@ class _Reader:
         world = parent @ self.node_matrix(n)
         name = n.get("name") if isinstance(n.get("name"), str) else f"node-{index}"
         ext = self.extensions(n)
-        for k in ("weights", "skin"):
-            if k in n:
-                n.take(k)
-                self.diags.add("dropped", f"node '{name}': {k} (animation data) dropped", self.loc(n, k),
-                               formats=(FORMAT,))
         if "mesh" in n:
-            self.mesh(n.take("mesh"), world, name, self.loc(n, "mesh"))
+            pose = Pose(self.weights(n, "weights") if "weights" in n else None, self.loc(n, "weights"))
+            if "skin" in n:
+                pose.joints = self.skin(n.take("skin"), self.loc(n, "skin"))
+                if not np.allclose(world, np.eye(4)):
+                    # spec 3.7.3.3: the skinned mesh node's transform MUST be ignored
+                    self.diags.add("approximated", f"node '{name}': the transform of a skinned mesh's node is "
+                                   "ignored (glTF 2.0 spec 3.7.3.3; only its joints place it)", self.loc(n, "skin"),
+                                   severity="note", formats=(FORMAT,))
+            self.mesh(n.take("mesh"), world, name, self.loc(n, "mesh"), pose)
+        else:
+            for k in ("weights", "skin"):
+                if k in n:
+                    n.take(k)
+                    self.diags.add("unused-parameter", f"node '{name}': {k} without a mesh is not used",
+                                   self.loc(n, k), formats=(FORMAT,))
         if "camera" in n:
             self.camera(n.take("camera"), world, name, self.loc(n, "camera"))
         if "KHR_lights_punctual" in ext:
@@ -625,9 +729,13 @@ class _Reader:
         for child in n.take("children", []):
             self.visit(child, world, self.loc(n, "children"), path + (index,))
 
-    def mesh(self, index, world, node_name, where) -> None:
+    def mesh(self, index, world, node_name, where, pose: "Pose") -> None:
         mesh = self.item("meshes", index, where)
-        mesh.take("weights")
+        weights, weights_at = pose.weights, pose.weights_at
+        if "weights" in mesh:
+            own = self.weights(mesh, "weights")
+            if weights is None:  # spec 3.7.2.2: node.weights overrides mesh.weights
+                weights, weights_at = own, self.loc(mesh, "weights")
         prims = mesh.take("primitives")
         if not isinstance(prims, list):
             raise SceneError(f"meshes[{index}] has no primitives", self.loc(mesh))
@@ -639,6 +747,8 @@ class _Reader:
             if "POSITION" not in attrs:
                 raise SceneError("primitive without POSITION", self.loc(p, "attributes"))
             ext = self.extensions(p)
+            if "KHR_materials_variants" in ext:
+                self.variants(ext["KHR_materials_variants"], what)
             draco_mesh, draco_ids = None, {}
             if "KHR_draco_mesh_compression" in ext:
                 dr = ext["KHR_draco_mesh_compression"]
@@ -659,8 +769,35 @@ class _Reader:
             normals = uvs = None
             if "NORMAL" in attrs:
                 normals = attribute("NORMAL")
+            tangents = attribute("TANGENT") if "TANGENT" in attrs else None
             if uv_set in attrs:
                 uvs = attribute(uv_set)
+            if "targets" in p:
+                pos, normals, tangents, uvs = self.morph(p, weights, weights_at, what, pos, normals, tangents,
+                                                         uvs, uv_set)
+            if tangents is not None:
+                # glTF TANGENT is xyz plus w, the bitangent's sign; the canonical tangent is the xyz direction
+                tangents = deform.unit(tangents[:, :3])
+                if not self.tangent_noted:
+                    self.tangent_noted = True
+                    self.diags.add("approximated", f"{what}: TANGENT's w (bitangent sign) is not kept; renderers "
+                                   "derive the bitangent from the normal and tangent", self.loc(attrs, "TANGENT"),
+                                   severity="note", formats=(FORMAT,))
+            transform = world.copy()
+            if pose.joints is not None and ("JOINTS_0" in attrs or "WEIGHTS_0" in attrs):
+                pos, normals, tangents = self.skinned(attrs, attribute, pose.joints, what, pos, normals, tangents)
+                transform = np.eye(4)  # the joints place the mesh in the world
+            elif pose.joints is not None:
+                # spec 3.7.3: a skinned mesh must have JOINTS_0/WEIGHTS_0; three.js (GLTFLoader) then
+                # shows a plain mesh at its node, and so does this reader
+                self.diags.add("dropped", f"{what}: node '{node_name}' has a skin but the primitive no "
+                               "JOINTS_0/WEIGHTS_0; shown unskinned at the node", self.loc(attrs), formats=(FORMAT,))
+            elif "JOINTS_0" in attrs:
+                self.diags.add("dropped", f"{what}: JOINTS_n/WEIGHTS_n ignored: node '{node_name}' has no skin",
+                               self.loc(attrs, "JOINTS_0"), severity="note", formats=(FORMAT,))
+                for key in [k for k in attrs if k.startswith(("JOINTS_", "WEIGHTS_"))]:
+                    attrs.take(key)
+            if uvs is not None:
                 uvs = np.column_stack([uvs[:, 0], 1.0 - uvs[:, 1]])  # top-left origin -> bottom-left
             elif mat_index in self.material_uv_set:
                 self.diags.add("approximated", f"{what}: its material's textures read {uv_set}, which the primitive "
@@ -689,12 +826,10 @@ class _Reader:
             tris = self.triangles(idx, mode, what, self.loc(p))
             if tris is None:
                 continue
-            if "targets" in p:
-                p.take("targets")
-                self.diags.add("dropped", "morph targets dropped", self.loc(p), formats=(FORMAT,))
-            shape = S.TriangleMesh(transform=world.copy(), material=material,
+            shape = S.TriangleMesh(transform=transform, material=material,
                                    name=node_name if len(prims) == 1 else f"{node_name}-{k}",
-                                   mesh=S.MeshData(positions=pos, indices=tris, normals=normals, uvs=uvs))
+                                   mesh=S.MeshData(positions=pos, indices=tris, normals=normals, uvs=uvs,
+                                                   tangents=tangents))
             if mat_index in self.material_alpha:
                 shape.alpha = self.material_alpha[mat_index]
             if mat_index in self.material_emission:
@@ -703,6 +838,138 @@ class _Reader:
             if mat_index in self.material_medium:
                 shape.media = S.MediumInterface(inside=self.material_medium[mat_index])
             self.scene.shapes.append(shape)
+        if weights and not any(isinstance(q, JObject) and "targets" in q for q in prims):
+            self.diags.add("unused-parameter", f"meshes[{index}] has no morph targets: its weights are not used",
+                           weights_at, formats=(FORMAT,))
+
+    def weights(self, o: JObject, key: str) -> list[float]:
+        v = o.take(key)
+        if not isinstance(v, list) or not all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in v):
+            raise SceneError(f"\"{key}\": expected a list of numbers", self.loc(o, key))
+        return [float(x) for x in v]
+
+    def morph(self, p: JObject, weights, weights_at, what, pos, normals, tangents, uvs, uv_set):
+        """spec 3.7.2.2: the primitive's attributes displaced by its targets
+        at the default weights (node.weights, else mesh.weights, else 0).
+        Target accessors may be sparse or quantized (KHR_mesh_quantization):
+        `accessor` reads both."""
+        targets = p.take("targets")
+        if not isinstance(targets, list):
+            raise SceneError(f"{what}: \"targets\": expected a list", self.loc(p, "targets"))
+        weights = [0.0] * len(targets) if weights is None else weights
+        if len(weights) != len(targets):
+            raise SceneError(f"{what}: {len(targets)} morph targets, {len(weights)} weights", weights_at)
+        where = self.loc(p, "targets")
+        objs = [self.obj(t, "morph target", where) for t in targets]
+
+        def deltas(key, base):
+            if base is None:
+                for t in objs:
+                    if key in t:
+                        t.take(key)
+                        self.diags.add("dropped", f"{what}: morph target {key} dropped (the primitive has no "
+                                       f"{key})", self.loc(t, key), severity="note", formats=(FORMAT,))
+                return base
+            out = []
+            for t in objs:
+                if key not in t:
+                    out.append(None)
+                    continue
+                d = self.accessor(t.take(key), self.loc(t, key)).astype(np.float64)
+                if len(d) != len(base):
+                    raise SceneError(f"{what}: morph target {key} has {len(d)} elements, the primitive "
+                                     f"{len(base)}", self.loc(t, key))
+                out.append(d)
+            return deform.morph(base, out, weights)
+
+        pos = deltas("POSITION", pos)
+        normals = deltas("NORMAL", normals)
+        if normals is not None:
+            normals = deform.unit(normals)  # spec: morphed normals are renormalised
+        tangents = deltas("TANGENT", tangents)  # xyz displaced, w kept
+        uvs = deltas(uv_set, uvs)
+        for t in objs:
+            for key in t.unused():
+                t.take(key)
+                self.diags.add("dropped", f"{what}: morph target {key} dropped (the attribute is not read)",
+                               self.loc(t, key), severity="note", formats=(FORMAT,))
+        return pos, normals, tangents, uvs
+
+    def skin(self, index, where: SourceLoc) -> np.ndarray:
+        """spec 3.7.3: the joint matrices of skin `index` at the nodes' rest
+        transforms: globalTransform(joint) * inverseBindMatrix (identity
+        matrices when the skin gives none)."""
+        if index in self.skins:
+            return self.skins[index]
+        sk = self.item("skins", index, where)
+        joints = sk.take("joints")
+        if not isinstance(joints, list) or not joints:
+            raise SceneError(f"skins[{index}]: \"joints\": expected a list of node indices", self.loc(sk, "joints"))
+        sk.take("skeleton")  # the root of the joint hierarchy: informative only (spec 3.7.3.1)
+        if "inverseBindMatrices" in sk:
+            ibm = self.accessor(sk.take("inverseBindMatrices"), self.loc(sk, "inverseBindMatrices"))
+            if ibm.shape != (len(joints), 16):
+                raise SceneError(f"skins[{index}]: inverseBindMatrices must be {len(joints)} MAT4, not "
+                                 f"{ibm.shape[0]} x {ibm.shape[1]}", self.loc(sk, "inverseBindMatrices"))
+            ibm = ibm.astype(np.float64).reshape(-1, 4, 4).transpose(0, 2, 1)  # column-major
+        else:
+            ibm = np.tile(np.eye(4), (len(joints), 1, 1))
+        where_j = self.loc(sk, "joints")
+        out = np.stack([self.global_matrix(j, where_j) @ m for j, m in zip(joints, ibm)])
+        self.skins[index] = out
+        return out
+
+    def global_matrix(self, index, where: SourceLoc) -> np.ndarray:
+        """A node's world transform at rest: its ancestors' matrices times its own."""
+        m, seen = np.eye(4), set()
+        while index is not None:
+            if index in seen:
+                raise SceneError(f"nodes[{index}] is its own ancestor", where)
+            seen.add(index)
+            m = self.node_matrix(self.item("nodes", index, where)) @ m
+            index = self.parents.get(index)
+        return m
+
+    def skinned(self, attrs: JObject, attribute, joint_matrices, what, pos, normals, tangents):
+        """The primitive posed by its skin: the JOINTS_n/WEIGHTS_n sets
+        (spec 3.7.3.2: unsigned byte or short joints; float or normalized
+        unsigned byte/short weights) blended as `deform.skin` does."""
+        joints, weights, n = [], [], 0
+        while f"JOINTS_{n}" in attrs or f"WEIGHTS_{n}" in attrs:
+            jk, wk = f"JOINTS_{n}", f"WEIGHTS_{n}"
+            if jk not in attrs or wk not in attrs:
+                raise SceneError(f"{what}: {jk if jk not in attrs else wk} is missing (JOINTS_n and WEIGHTS_n "
+                                 "come in pairs)", self.loc(attrs, jk if jk in attrs else wk))
+            j, w = attribute(jk), attribute(wk)
+            if j.shape != (len(pos), 4) or w.shape != (len(pos), 4):
+                raise SceneError(f"{what}: {jk}/{wk} must be VEC4 per vertex", self.loc(attrs, jk))
+            joints.append(j.astype(np.int64))
+            weights.append(w)
+            n += 1
+        joints, weights = np.concatenate(joints, axis=1), np.concatenate(weights, axis=1)
+        if weights.min() < 0:
+            raise SceneError(f"{what}: negative skin weight {weights.min():g}", self.loc(attrs, "WEIGHTS_0"))
+        used = weights > 0
+        if used.any() and (joints[used].max() >= len(joint_matrices) or joints[used].min() < 0):
+            raise SceneError(f"{what}: joint {int(joints[used].max())} out of range for the skin's "
+                             f"{len(joint_matrices)} joints", self.loc(attrs, "JOINTS_0"))
+        joints = np.where(used, joints, 0)  # unweighted slots may hold any index
+        weights, off = deform.normalized_weights(weights)
+        if off:
+            self.diags.add("approximated", f"{what}: the skin weights of {off} vertices do not sum to 1; "
+                           "renormalised", self.loc(attrs, "WEIGHTS_0"), severity="note", formats=(FORMAT,))
+        return deform.skin(joint_matrices, joints, weights, pos, normals, tangents)
+
+    def variants(self, o: JObject, what: str) -> None:
+        """KHR_materials_variants: the primitive's own material is the default
+        variant (the extension's README); the other mappings are not read."""
+        mappings = o.take("mappings", [])
+        if mappings and not self.variants_noted:
+            self.variants_noted = True
+            names = [v.get("name", f"variant {i}") if isinstance(v, JObject) else f"variant {i}"
+                     for i, v in enumerate(self.variant_list)]
+            self.diags.add("dropped", f"KHR_materials_variants: the default materials are read; the variants "
+                           f"{names} are not", self.loc(o, "mappings"), formats=(FORMAT,))
 
     def triangles(self, idx, mode, what, where):
         # spec 3.7.2.1 modes: 0 points, 1 lines, 2 loop, 3 strip, 4 triangles, 5 strip, 6 fan
@@ -870,10 +1137,20 @@ class _Reader:
             nodes = r.get("nodes") or []
             children = {c for n in nodes if isinstance(n, JObject) for c in n.get("children", [])}
             roots = [i for i in range(len(nodes)) if i not in children]
-        for k in ("animations", "skins"):
-            if k in r:
-                r.take(k)
-                self.diags.add("dropped", f"{k} dropped (a still scene is read)", self.loc(r, k), formats=(FORMAT,))
+        if "animations" in r:
+            # three.js (GLTFLoader) shows a file at its nodes' own transforms until a clip is played;
+            # Blender's importer makes animations[0] its active action. The rest pose is what the file
+            # itself states, so it is read; animations are not played.
+            count = len(r.take("animations") or [])
+            self.diags.add("dropped", f"animations dropped ({count}): the scene is shown at its rest pose (the "
+                           "nodes' own transforms and default morph weights, as three.js shows it), not at a keyframe",
+                           self.loc(r, "animations"), formats=(FORMAT,))
+        variants = root_ext.get("KHR_materials_variants")
+        if variants is not None:
+            self.variant_list = variants.take("variants") or []
+        nodes = r.get("nodes") or []
+        self.parents = {c: i for i, n in enumerate(nodes) if isinstance(n, JObject)
+                        for c in n.get("children", []) if isinstance(c, int)}
         for i in roots:
             self.visit(i, np.eye(4), self.loc(r, "scenes" if scenes else "nodes"), ())
         if not self.have_camera:

@@ -5,8 +5,6 @@ from __future__ import annotations
 import re
 
 from .. import Format, register
-from . import read as _read
-from . import write as _write
 
 _HINT = re.compile(r"^\s*(scene\.(camera|materials|objects|shapes|textures|lights|volumes|file)\.?|"
                    r"film\.(width|height|imagepipelines?)|renderengine\.type)", re.M)
@@ -23,9 +21,16 @@ STATUS = {
 }
 
 
+# The reader and the writer are imported on first use (start-up time).
 def _reader(path, diagnostics):
+    from . import read as _read
     return _read.read(path, diagnostics)
 
 
-register(Format("luxcore", (".cfg", ".scn"), "LuxCoreRender SDL (.cfg + .scn)", _reader, _write.write,
+def _writer(scene, out, diagnostics, main_name="scene.cfg"):
+    from . import write as _write
+    return _write.write(scene, out, diagnostics, main_name)
+
+
+register(Format("luxcore", (".cfg", ".scn"), "LuxCoreRender SDL (.cfg + .scn)", _reader, _writer,
                 lambda head: bool(_HINT.search(head)), STATUS))

@@ -160,12 +160,34 @@ class _Reader:
                          p.value_loc())
 
     def colour(self, name: str, default):
-        """A colour property (1 or 3 numbers)."""
+        """A colour property (1 or 3 numbers, or a constant texture's name)."""
         p = self.props.get(name)
         if p is None:
             return default
-        vals = [self._num(p, i) for i in range(len(p.values))]
+        vals = self._implicit_constant(p)
+        if vals is None:
+            const = self._constant_texture(" ".join(p.values))
+            if const is None:
+                vals = [self._num(p, i) for i in range(len(p.values))]  # raises on the first non-number
+            return const
         return self._as_value(p, vals)
+
+    @staticmethod
+    def _implicit_constant(p: P.Prop) -> list[float] | None:
+        """slg/scene/parsetextures.cpp Scene::GetTexture: a value that names no
+        texture is split at blanks into numbers, so "0.5 0.2 0.1" quoted as one
+        string is a colour too. None when they are not all numbers."""
+        try:
+            return [float(x) for v in p.values for x in v.split()]
+        except ValueError:
+            return None
+
+    def _constant_texture(self, name: str):
+        """The value of a constfloat1/constfloat3 texture `name`, else None
+        (Blender exports write volume IORs as such textures)."""
+        if self.string(f"scene.textures.{name}.type", None) in ("constfloat1", "constfloat3"):
+            return self.colour(f"scene.textures.{name}.value", 1.0)
+        return None
 
     def _as_value(self, p: P.Prop, vals: list[float]):
         if len(vals) == 1:
@@ -179,15 +201,15 @@ class _Reader:
         p = self.props.get(name)
         if p is None:
             return default
-        try:
-            vals = [float(v) for v in p.values]
-        except ValueError:
+        # slg/scene/parsetextures.cpp Scene::GetTexture: a texture name first,
+        # then an implicit constant
+        if len(p.values) == 1 and p.values[0] in self.tex_names:
+            return T.TextureRef(p.values[0])
+        vals = self._implicit_constant(p)
+        if vals is None:
             if len(p.values) != 1:
-                raise SceneError(f"property '{p.name}': expected numbers or one texture name", p.loc) from None
-            tex = p.values[0]
-            if tex not in self.tex_names:
-                raise SceneError(f"property '{p.name}': undefined texture '{tex}'", p.value_loc())
-            return T.TextureRef(tex)
+                raise SceneError(f"property '{p.name}': expected numbers or one texture name", p.loc)
+            raise SceneError(f"property '{p.name}': undefined texture '{p.values[0]}'", p.value_loc())
         return self._as_value(p, vals)
 
     def matrix(self, name: str):
@@ -425,6 +447,12 @@ class _Reader:
         for name, key in ((vol, "scene.camera.volume"), (default_vol, "scene.world.volume.default")):
             if name is not None and name not in self.vol_names:
                 raise SceneError(f"undefined volume '{name}'", self.loc(key))
+        # slg/scene/parsecamera.cpp: scene.camera.volume is read only with
+        # autovolume off; on (the default), the camera takes the volume on the
+        # near side of what the screen's middle ray hits, or the world default
+        if self.bool("scene.camera.autovolume.enable", True) and vol is not None:
+            self.approx("scene.camera.volume", "camera volume with autovolume on (LuxCore's default): LuxCore "
+                        "uses the volume the view's middle ray finds; read as the camera's medium")
         cam.medium = vol or default_vol
 
     # ---------------------------------------------------------------- volumes
@@ -434,7 +462,9 @@ class _Reader:
         self.volume_ior = getattr(self, "volume_ior", {})
         ior = self.props.get(pre + "ior")
         if ior is not None:
-            self.volume_ior[name] = self._num(ior, 0)
+            self.volume_ior[name] = self.colour(pre + "ior", 1.0)
+            if not isinstance(self.volume_ior[name], float):
+                raise SceneError(f"property '{ior.name}': expected one number", ior.value_loc())
         # heterogeneous volumes take textures here (heterogeneous_volume)
         absorption = self.colour(pre + "absorption", 0.0) if vtype != "heterogeneous" else None
         if vtype == "clear":
@@ -890,7 +920,23 @@ class _Reader:
             return self._fresnel_metal(tex, rough, fres, name)
         n = self.value(pre + "n", RGB(0.5, 0.5, 0.5))
         k = self.value(pre + "k", RGB(0.5, 0.5, 0.5))
+        k_tex = self.scene.textures.get(k.name) if isinstance(k, T.TextureRef) else None
+        if n in (1.0, RGB(1.0, 1.0, 1.0)) and isinstance(k_tex, T.ProceduralTexture) \
+                and k_tex.type == "fresnelapproxk":
+            # n = 1, k = 2 sqrt(r / (1 - r)): exactly r at normal incidence
+            # (slg/textures/fresnel/fresneltexture.cpp ApproxK), a conductor
+            # given by its reflectance (as the writers write it)
+            r = k_tex.params.get("texture", ["0.5"])
+            return M.Conductor(reflectance=self._texture_param(r, RGB(0.5, 0.5, 0.5)), roughness=rough)
         return M.Conductor(eta=n, k=k, roughness=rough)
+
+    def _texture_param(self, v: list, default):
+        """A procedural texture's parameter: numbers, or the texture it names."""
+        try:
+            nums = [float(x) for x in v]
+        except ValueError:
+            return T.TextureRef(v[0]) if v[0] in self.tex_names else default
+        return RGB(*nums) if len(nums) == 3 else nums[0]
 
     def _preset_metal(self, preset: str, rough, key: str, name: str) -> M.Material:
         spectra = sem.metal_preset_spectra(preset)
@@ -903,15 +949,19 @@ class _Reader:
     def _fresnel_metal(self, tex: T.ProceduralTexture, rough, prop: P.Prop, name: str) -> M.Material:
         def col(key, default):
             v = tex.params.get(key)
-            if v is None:
-                return default
-            try:
-                nums = [float(x) for x in v]
-            except ValueError:
-                return T.TextureRef(v[0]) if v[0] in self.tex_names else default
-            return RGB(*nums) if len(nums) == 3 else nums[0]
+            return default if v is None else self._texture_param(v, default)
         if tex.type == "fresnelcolor":
-            return M.Conductor(reflectance=col("kr", RGB(0.5, 0.5, 0.5)), roughness=rough)
+            kr = sem.constant_of(col("kr", RGB(0.5, 0.5, 0.5)), self.scene.textures)
+            if isinstance(kr, (int, float, RGB)):
+                # LuxCore evaluates the conductor of n = ApproxN(kr), k = ApproxK(kr)
+                # (slg/textures/fresnel/fresnelcolor.cpp): its normal-incidence
+                # reflectance is not kr (0.357 for 0.3), so that is what is kept
+                eta, k = sem.fresnelcolor_eta_k(kr)
+                return M.Conductor(eta=eta, k=k, roughness=rough)
+            self.diags.add("approximated", f"material '{name}': a textured fresnelcolor is read as a conductor "
+                           "that reflects kr at normal incidence (LuxCore's own reflects somewhat more)",
+                           prop.loc, "note", FMT)
+            return M.Conductor(reflectance=kr, roughness=rough)
         if tex.type == "fresnelconst":
             return M.Conductor(eta=col("n", RGB(0.5, 0.5, 0.5)), k=col("k", RGB(0.5, 0.5, 0.5)), roughness=rough)
         if tex.type == "fresnelpreset":
@@ -925,6 +975,9 @@ class _Reader:
         self.mat_extras = getattr(self, "mat_extras", {})
         extras = {}
         emission = self.value(pre + "emission", None)
+        if isinstance(emission, T.TextureRef):  # Blender exports name a constfloat3 texture here
+            const = self._constant_texture(emission.name)
+            emission = emission if const is None else const
         if emission is not None:
             gain = self.colour(pre + "emission.gain", 1.0)
             power = self.float(pre + "emission.power", 0.0)
@@ -1192,6 +1245,10 @@ class _Reader:
             if ref not in self.shape_defs:
                 raise SceneError(f"object '{name}': undefined shape '{ref}'", shape_p.value_loc())
             d = self.shape_defs[ref]
+        elif ply is not None and " ".join(ply.values) in self.shape_defs:
+            # slg/scene/parseobjects.cpp: ".ply" names an already defined mesh
+            # (a scene.shapes entry) before it names a file
+            d = self.shape_defs[" ".join(ply.values)]
         elif ply is not None:
             d = _ShapeDef(self.mesh_from_ply(ply))
         else:
@@ -1337,15 +1394,19 @@ class _Reader:
             self.string(pre + "storage", "auto")
         elif ltype == "constantinfinite":
             light = L.EnvironmentLight(radiance=_mul(self.colour(pre + "color", 1.0), self.colour(pre + "gain", 1.0)))
-        elif ltype in ("point", "spot", "distant", "sharpdistant"):
+        elif ltype in ("point", "sphere", "spot", "distant", "sharpdistant"):
             value, power = self.emitted(pre)
-            if ltype == "point":
+            if ltype in ("point", "sphere"):
+                # slg/lights/spherelight.cpp: a point light with a radius; its
+                # emittedFactor is the point light's, spread over the sphere
                 pos = self.vec3(pre + "position", (0.0, 0.0, 0.0))
                 # slg/lights/pointlight.cpp: Illuminate returns gain*color/(4 pi)
                 # per steradian (measured too: tests/test_luxcore_render.py)
                 # given by power: the canonical intensity is colour*P/(4 pi) already
                 light = L.PointLight(intensity=value if power else _mul(value, 1.0 / (4.0 * math.pi)),
                                      transform=_translate(pos))
+                if ltype == "sphere":
+                    light.radius = self.float(pre + "radius", 1.0)
             elif ltype == "spot":
                 pos = self.vec3(pre + "position", (0.0, 0.0, 0.0))
                 target = self.vec3(pre + "target", (0.0, 0.0, 1.0))
@@ -1372,6 +1433,9 @@ class _Reader:
                 if p.name != pre + "type":
                     p.used = True
                     params[p.name[len(pre):]] = p.values
+            for key in ("file", "mapfile", "iesfile"):  # found like every other file, so writers can copy them
+                if key in params:
+                    params[key] = [self.asset(" ".join(params[key]), self.props.get(pre + key).value_loc(), "file")]
             light = L.UnknownLight(type=ltype, source_format="luxcore", params=params)
             if ltype == "laser":
                 self.diags.add("unknown-type", f"light '{name}': laser is kept in LuxCore's vocabulary; other targets "
@@ -1383,6 +1447,8 @@ class _Reader:
         light.name = name
         if not isinstance(light, L.UnknownLight):
             self.light_common(pre, light)
+            # parselights.cpp `volume`: where its light paths start
+            light.medium = self.string(pre + "volume", None)
         self.scene.lights.append(light)
 
     def emission_map(self, pre: str, name: str, what: str) -> tuple[str, float]:
@@ -1411,6 +1477,19 @@ class _Reader:
         goniometric.cpp, the canonical one) looks the image up about +y with
         phi from +x toward +z: the light-space swap of y and z maps one onto
         the other."""
+        if self.props.get(pre + "mapfile") is None and (self.props.get(pre + "iesfile") or self.props.get(pre + "iesblob")):
+            # an IES profile only: mappointlight.cpp divides the profile by its
+            # sphere average, so a uniform point light keeps its power
+            value, power = self.emitted(pre)
+            pos = self.vec3(pre + "position", (0.0, 0.0, 0.0))
+            light = L.PointLight(intensity=value if power else _mul(value, 1.0 / (4.0 * math.pi)),
+                                 transform=_translate(pos))
+            light.power = power
+            for key in ("iesfile", "iesblob", "flipz", "map.width", "map.height"):
+                if self.props.get(pre + key) is not None:
+                    self.approx(pre + key, f"light '{name}': the IES profile is not kept ({key}); a uniform point "
+                                "light of the same power stands in")
+            return light
         path, gamma = self.emission_map(pre, name, "mappoint")
         value, power = self.emitted(pre)
         full = path if os.path.isabs(path) else os.path.join(self.scene.base_dir, path)

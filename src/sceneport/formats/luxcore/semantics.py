@@ -44,7 +44,7 @@ def spectrum_rgb(value):
     if isinstance(value, RGB):
         return value
     if isinstance(value, NamedSpectrum) and value.name.startswith("metal-"):
-        _, metal, part = value.name.split("-")
+        metal, _, part = value.name[len("metal-"):].rpartition("-")  # "metal-a-C-eta" too
         if metal in METAL_RGB:
             return RGB(*METAL_RGB[metal][0 if part == "eta" else 1])
     return None
@@ -213,3 +213,18 @@ def constant_of(value, textures: dict):
             break
         value = tex.value
     return value
+
+
+def fresnelcolor_eta_k(kr):
+    """The complex IOR LuxCore's fresnelcolor texture evaluates for a
+    constant kr (a number or RGB): n = (1 + sqrt r) / (1 - sqrt r), k = 2
+    sqrt(r / (1 - r)), r clamped to [0, 0.999] (slg/textures/fresnel/
+    fresneltexture.cpp ApproxN, ApproxK)."""
+    def one(r):
+        r = min(max(float(r), 0.0), 0.999)
+        return (1 + math.sqrt(r)) / (1 - math.sqrt(r)), 2 * math.sqrt(r / (1 - r))
+    if isinstance(kr, (int, float)):
+        n, k = one(kr)
+        return RGB(n, n, n), RGB(k, k, k)
+    pairs = [one(c) for c in kr.as_tuple()]
+    return RGB(*(p[0] for p in pairs)), RGB(*(p[1] for p in pairs))

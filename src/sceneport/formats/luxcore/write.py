@@ -39,6 +39,10 @@ from . import densitygrid as dg
 from . import semantics as sem
 
 FMT = ("luxcore",)
+# The largest thin-lens focus distance written: as good as infinity, far from
+# where LuxCore's float arithmetic overflows (also used for LuxRender v1 files,
+# which LuxCore's ParseLXS turns into the same camera).
+FOCUS_AT_INFINITY = 1e15
 
 
 def num(x: float) -> str:
@@ -93,15 +97,21 @@ class _Writer:
         unique among the names of that kind, the same for every use."""
         key = (kind, name)
         if key not in self.names:
+            # Volumes are materials in LuxCore: one namespace for both
+            # (slg/scene/parsevolumes.cpp, parsematerials.cpp: "You can not
+            # replace a material with the volume"), unlike LuxRender v1 or pbrt.
+            space = "material" if kind == "volume" else kind
             base = _safe(name) or kind
             safe, n = base, 2
-            while (kind, safe) in self.taken:
+            while (space, safe) in self.taken:
                 safe, n = f"{base}_{n}", n + 1
-            self.taken.add((kind, safe))
+            self.taken.add((space, safe))
             self.names[key] = safe
             if safe != name:
-                self.diags.add("approximated", f"{kind} '{name}' written as '{safe}' (LuxCore names take only "
-                               "letters, digits, '_' and '-')", None, "note", FMT)
+                why = ("LuxCore names take only letters, digits, '_' and '-'" if base != name else
+                       "LuxCore's volumes and materials share one namespace" if space != kind else
+                       f"another {kind} has that name")
+                self.diags.add("approximated", f"{kind} '{name}' written as '{safe}' ({why})", None, "note", FMT)
         return self.names[key]
 
     def warn(self, code: str, message: str) -> None:
@@ -204,9 +214,15 @@ class _Writer:
         if o.sampler.seed:
             c.append(f"renderengine.seed = {o.sampler.seed}")
         # LuxCore's depths count vertices: pbrt's bounces plus one (see read.py)
-        depth = o.integrator.max_depth + 1 if o.integrator.max_depth > 0 else 64
-        if o.integrator.max_depth <= 0:
+        # (0, only what the camera sees, is a depth of 1; -1 is unlimited)
+        depth = o.integrator.max_depth + 1 if o.integrator.max_depth >= 0 else 64
+        if o.integrator.max_depth < 0:
             self.diags.add("approximated", "an unlimited path depth written as 64", None, "note", FMT)
+        elif o.integrator.max_depth == 0:
+            # measured with pyluxcore 2.11 on the spectral cbox: depths 1 and 2
+            # render alike, direct lighting; LuxCore has no emitters-only depth
+            self.diags.add("approximated", "path depth 0 (emitters only) written as 1, which LuxCore renders "
+                           "with direct lighting", None, "warning", FMT)
         foreign = sorted(k for part in (o.params, o.film.params, o.integrator.params, o.sampler.params,
                                         o.camera.params) for k in part if not k.startswith("luxcore:"))
         if foreign:
@@ -282,9 +298,17 @@ class _Writer:
                 x0, x1 = -x0, -x1
             self.put("scene.camera.fieldofview", num(fov))
             self.put("scene.camera.screenwindow", nums((x0, x1, y0, y1)))
+        focus = cam.focus_distance
         if cam.lens_radius > 0:
             self.put("scene.camera.lensradius", num(cam.lens_radius))
-        self.put("scene.camera.focaldistance", num(cam.focus_distance))
+            if focus > FOCUS_AT_INFINITY:
+                # slg/cameras/projective.cpp normalises (focus point - origin) in
+                # float: beyond ~1e19 every ray is NaN and the image black
+                # (measured: LuxRender's default 1e30 renders black).
+                self.diags.add("approximated", f"focus distance {focus:.3g} written as {FOCUS_AT_INFINITY:.0e} "
+                               "(LuxCore's thin lens overflows beyond about 1e19)", None, "note", FMT)
+                focus = FOCUS_AT_INFINITY
+        self.put("scene.camera.focaldistance", num(focus))
         if cam.near_clip is not None:
             self.put("scene.camera.cliphither", num(cam.near_clip))
         if cam.far_clip is not None:
@@ -298,6 +322,11 @@ class _Writer:
             # camera frame at both keys
             self.warn("dropped", "camera motion blur is not written (the start transform is used)")
         if cam.medium and cam.medium in self.scene.media:
+            # slg/scene/parsecamera.cpp: scene.camera.volume is read only with
+            # autovolume off (its default, on, takes the volume of whatever
+            # the screen's middle ray hits, or the world default: a camera in
+            # fog saw none, tests/test_spotfog.py)
+            self.put("scene.camera.autovolume.enable", "0")
             self.put("scene.camera.volume", quote(self.id("volume", cam.medium)))
 
     # ---------------------------------------------------------------- media
@@ -407,6 +436,12 @@ class _Writer:
         refs += list(getattr(tex, "params", {}).values())  # a procedural's texture parameters
         for v in refs:
             if isinstance(v, T.TextureRef) and v.name not in self.written_textures and v.name in self.scene.textures:
+                return False
+            # a procedural kept by name holds its values as read: a texture by
+            # its name (LuxCore bombing "bullet = bullettex"); LuxCore needs it
+            # defined first ("Syntax error in texture name", slg parsetextures.cpp)
+            if isinstance(v, list) and len(v) == 1 and isinstance(v[0], str) and v[0] in self.scene.textures \
+                    and v[0] not in self.written_textures:
                 return False
         return True
 
@@ -547,20 +582,66 @@ class _Writer:
         self.put(pre + "uroughness", one(r.alpha_u))
         self.put(pre + "vroughness", one(r.alpha_v))
 
+    @staticmethod
+    def ior_rgb(value) -> RGB | None:
+        """An eta or k as RGB: numbers, RGB, named metals, sampled spectra; None for a texture."""
+        rgb = sem.spectrum_rgb(value)
+        if rgb is None and isinstance(value, SampledSpectrum):
+            rgb = RGB(*spectrum_to_rgb(value.wavelengths, value.values, "ior"))
+        return rgb
+
+    def coated_conductor(self, pre: str, mat: M.CoatedConductor, what: str) -> None:
+        """LuxCore has no dielectric layer over a metal (glossycoating is a
+        Schlick coat over any base): as in the Mitsuba 3 writer, the coated
+        conductor becomes metal2 whose normal-incidence reflectance is the
+        whole smooth stack's (assets/spectra.py coated_conductor_k); the bare
+        metal2 was 4-11% too bright against the stack (tests/test_mitsuba_gaps.py
+        measures the same construction in Mitsuba)."""
+        from ...assets.spectra import coated_conductor_k, conductor_k_for_reflectance
+        base = M.Conductor(eta=mat.conductor_eta, k=mat.conductor_k, reflectance=mat.reflectance,
+                           roughness=mat.conductor_roughness)
+        if mat.reflectance is not None:
+            r = sem.constant_of(mat.reflectance, self.scene.textures)
+            k = sem.spectrum_rgb(conductor_k_for_reflectance(r)) if isinstance(r, (int, float, RGB)) else None
+            eta = RGB(1, 1, 1) if k is not None else None
+        else:
+            eta, k = (self.ior_rgb(x if x is not None else NamedSpectrum(f"metal-Cu-{part}"))
+                      for x, part in ((mat.conductor_eta, "eta"), (mat.conductor_k, "k")))
+        coat, thickness = mat.interface_eta, mat.thickness
+        if not (isinstance(eta, RGB) and isinstance(k, RGB) and isinstance(coat, (int, float))
+                and isinstance(thickness, (int, float))):
+            self.warn("approximated", f"{what}: coated conductor with textured or spectral parameters written as "
+                      "metal2 without its coat")
+            self.conductor(pre, base, what)
+            return
+        # pbrt-v4 attenuates each crossing of the layer by exp(-thickness) even
+        # without a medium (bxdfs.h LayeredBxDF Tr); other sources' thickness does not.
+        crossing = math.exp(-float(thickness)) if self.scene.source_format == "pbrt-v4" else 1.0
+        base.eta, base.k, base.reflectance = eta, coated_conductor_k(eta, k, float(coat), crossing), None
+        self.warn("approximated", f"{what}: LuxCore has no coated conductor; written as metal2 with the coated "
+                  "stack's normal-incidence reflectance (the coat's own highlight is lost)")
+        self.conductor(pre, base, what)
+
     def conductor(self, pre: str, mat: M.Conductor, what: str) -> None:
         if mat.reflectance is not None:
             if mat.roughness.is_smooth:
                 self.put(pre + "type", '"mirror"')
                 self.put(pre + "kr", self.value(mat.reflectance, what, "1"))
                 return
-            # metal2 with a fresnelcolor texture: LuxCore's metal given by its colour
-            tex = f"{pre[len('scene.materials.'):-1]}__fresnel"
-            # here, not before the textures: its kr may be one (LuxCore defines
-            # textures in the order their names first appear)
-            self.put(f"scene.textures.{tex}.type", '"fresnelcolor"')
-            self.put(f"scene.textures.{tex}.kr", self.value(mat.reflectance, what, '1'))
+            # metal2 with n = 1 and k = fresnelapproxk(r) = 2 sqrt(r / (1 - r)):
+            # exactly r at normal incidence, as pbrt-v4's conductor reflectance
+            # (materials.h) and the Mitsuba writer. A fresnelcolor texture
+            # would take n = (1 + sqrt r) / (1 - sqrt r) and that k both
+            # (slg/textures/fresnel/fresnelcolor.cpp): F0 0.357 for 0.3
+            # (tests/test_principled_agreement.py measured it on metals).
+            tex = f"{pre[len('scene.materials.'):-1]}__k"
+            # here, not before the textures: its input may be one (LuxCore
+            # defines textures in the order their names first appear)
+            self.put(f"scene.textures.{tex}.type", '"fresnelapproxk"')
+            self.put(f"scene.textures.{tex}.texture", self.value(mat.reflectance, what, '1'))
             self.put(pre + "type", '"metal2"')
-            self.put(pre + "fresnel", tex)
+            self.put(pre + "n", "1")
+            self.put(pre + "k", tex)
             self.roughness(pre, mat.roughness, what)
             return
         self.put(pre + "type", '"metal2"')
@@ -574,11 +655,7 @@ class _Writer:
             # RGB n/k (pbrt/spectra_data.py), not LuxCore's preset of the same
             # metal: rendered against Mitsuba 3 (tests/test_luxcore_metal.py)
             # the preset's blue is 5-9% high for gold and copper, n/k within 1.5%
-            rgb_eta, rgb_k = sem.spectrum_rgb(eta), sem.spectrum_rgb(k)
-            if rgb_eta is None and isinstance(eta, SampledSpectrum):
-                rgb_eta = RGB(*spectrum_to_rgb(eta.wavelengths, eta.values, "ior"))
-            if rgb_k is None and isinstance(k, SampledSpectrum):
-                rgb_k = RGB(*spectrum_to_rgb(k.wavelengths, k.values, "ior"))
+            rgb_eta, rgb_k = self.ior_rgb(eta), self.ior_rgb(k)
             if rgb_eta is not None and rgb_k is not None and not isinstance(eta, (RGB, float, int)):
                 self.warn("approximated", f"{what}: conductor spectra written as RGB n/k")
             self.put(pre + "n", self.value(rgb_eta if rgb_eta is not None else eta, what))
@@ -635,11 +712,18 @@ class _Writer:
         if not _is_zero(metallic):
             metal = pre if "dielectric" not in parts else f"scene.materials.{base}__metal."
             alpha = self.squared(mat.roughness, what)
-            tex = f"{metal[len('scene.materials.'):-1]}__fresnel"
-            self.put(f"scene.textures.{tex}.type", '"fresnelcolor"')  # after the textures it uses
-            self.put(f"scene.textures.{tex}.kr", self.value(mat.base_color, what, '0.5'))
+            # n = 1 and k = fresnelapproxk(base) = 2 sqrt(r / (1 - r)) reflect
+            # exactly the base colour at normal incidence; fresnelcolor does
+            # not: it takes both n = (1 + sqrt r) / (1 - sqrt r) and that k
+            # (slg/textures/fresnel/fresnelcolor.cpp, fresneltexture.cpp), so
+            # its F0 is 0.357 for 0.3 (measured: a 0.3 channel 1.15x of glTF's
+            # Schlick metal; this: tests/test_principled_agreement.py).
+            tex = f"{metal[len('scene.materials.'):-1]}__k"
+            self.put(f"scene.textures.{tex}.type", '"fresnelapproxk"')  # after the textures it uses
+            self.put(f"scene.textures.{tex}.texture", self.value(mat.base_color, what, '0.5'))
             self.put(metal + "type", '"metal2"')
-            self.put(metal + "fresnel", tex)
+            self.put(metal + "n", "1")
+            self.put(metal + "k", tex)
             self.put(metal + "uroughness", alpha)
             self.put(metal + "vroughness", alpha)
             parts["metal"] = metal
@@ -743,9 +827,7 @@ class _Writer:
             if not (_is_zero(mat.spec_trans) and _is_zero(mat.diff_trans)):
                 self.warn("dropped", f"{what}: principled transmission is not written")
         elif isinstance(mat, M.CoatedConductor):
-            self.warn("approximated", f"{what}: coated conductor written as metal2 without its coat")
-            self.conductor(pre, M.Conductor(eta=mat.conductor_eta, k=mat.conductor_k, reflectance=mat.reflectance,
-                                            roughness=mat.conductor_roughness), what)
+            self.coated_conductor(pre, mat, what)
         elif isinstance(mat, M.Unknown) and mat.source_format == "luxcore":
             self.put(pre + "type", quote(mat.type))
             for k in sorted(mat.params):
@@ -863,6 +945,19 @@ class _Writer:
                 self.put(pre + "volume.interior", quote(self.id("volume", media.inside)))
             if media.outside:
                 self.put(pre + "volume.exterior", quote(self.id("volume", media.outside)))
+            if media.inside != media.outside and \
+                    isinstance(self.scene.materials.get(base), (M.Diffuse, M.Conductor, M.CoatedDiffuse,
+                                                                M.CoatedConductor)):
+                # pbrt and Mitsuba give any ray leaving a surface the medium of the side
+                # it leaves into (inside by the normal); LuxCore changes volumes only on
+                # transmission (slg/utils/pathvolumeinfo.cpp Update). They differ where a
+                # ray reaches the surface from the side its medium is not declared on
+                # (pbrt-v3 spotfog: fog on the room side of walls declared vacuum
+                # inside: Mitsuba 0.2845, the same scene with fog both sides 0.2184)
+                self.diags.add("approximated", f"{what}: an opaque surface between media: LuxCore keeps a "
+                               "reflected ray in its volume, pbrt and Mitsuba switch it to the side it leaves "
+                               "into (alike only where the interface matches where rays come from)", None,
+                               "note", FMT)
         if alpha is not None:
             self.put(pre + "transparency", self.value(alpha, what, "1"))
         return name
@@ -908,6 +1003,8 @@ class _Writer:
         if key in self.mesh_files:
             return self.mesh_files[key]
         mesh.load()
+        if mesh.tangents is not None:
+            self.warn("dropped", f"{label}: mesh tangents are not written (LuxCore computes its own from the uvs)")
         idx = np.asarray(mesh.indices)
         if shape.reverse_orientation:
             idx = idx[:, ::-1]  # LuxCore has no reverse-orientation flag: flip the winding
@@ -1039,8 +1136,10 @@ class _Writer:
                 self.diags.add("approximated", f"{what}: scale {light.scale:g} folded into its colour", None,
                                "note", FMT)
             if isinstance(light, L.PointLight):
-                self.put(pre + "type", '"point"')
+                self.put(pre + "type", '"sphere"' if light.radius > 0 else '"point"')
                 self.put(pre + "position", nums(m[:3, 3]))
+                if light.radius > 0:
+                    self.put(pre + "radius", num(light.radius))
                 # slg/lights/pointlight.cpp: the intensity is gain*color/(4 pi), or
                 # with power gain*color*P/(4 pi), the canonical one
                 four_pi = 1.0 if light.power is not None else 4.0 * math.pi
@@ -1052,11 +1151,23 @@ class _Writer:
                 self.put(pre + "target", nums(m[:3, 3] + m[:3, 2]))
                 self.diags.add("approximated", f"{what}: written as position and target (a rotation about "
                                "its axis does not matter and is not kept)", None, "note", FMT)
-                self.put(pre + "coneangle", num(light.cone_angle))
-                self.put(pre + "conedeltaangle", num(light.cone_delta))
+                cone, delta = light.cone_angle, light.cone_delta
+                if light.falloff != "quartic" and delta > 0:
+                    # LuxCore's cone closest to the source's profile (passes/spot_profile.py)
+                    from ...passes.spot_profile import cone_fit
+                    cone, delta, residual = cone_fit(light.falloff, cone, delta, "luxcore", keep_power=True)
+                    self.warn("approximated", f"{what}: {light.falloff} spot falloff written as LuxCore's "
+                              f"(quartic over cos) of the closest cone: cone {light.cone_angle:g}, delta "
+                              f"{light.cone_delta:g} -> {cone:g}, {delta:g} (the same power, {residual:.1%} rms "
+                              "off)")
+                self.put(pre + "coneangle", num(cone))
+                self.put(pre + "conedeltaangle", num(delta))
                 self.put(pre + "color", self.spectrum(light.intensity, what, light.scale))
-                if light.falloff != "quartic":
-                    self.warn("approximated", f"{what}: {light.falloff} spot falloff written as LuxCore's")
+                # slg/lights/spotlight.cpp Illuminate/Emit: emittedFactor * falloff / cos(theta);
+                # measured against the single-scattering integral, tests/test_spotfog.py
+                self.diags.add("approximated", f"{what}: LuxCore's spot emits intensity x falloff / cos(theta), "
+                               f"up to {1 / math.cos(math.radians(min(light.cone_angle, 89.0))):.3g}x pbrt's at the "
+                               "cone's edge", None, "note", FMT)
                 self._power(pre, light)
             elif isinstance(light, L.DistantLight):
                 self.put(pre + "type", '"sharpdistant"')
@@ -1100,7 +1211,10 @@ class _Writer:
             elif isinstance(light, L.UnknownLight) and light.source_format == "luxcore":
                 self.put(pre + "type", quote(light.type))
                 for k in sorted(light.params):
-                    self.put(pre + k, " ".join(light.params[k]))
+                    value = " ".join(light.params[k])
+                    if k in ("file", "mapfile", "iesfile"):  # the reader resolved it (read.py)
+                        value = quote(self.copy_file(value, "lights"))
+                    self.put(pre + k, value)
                 continue
             else:
                 self.warn("dropped", f"{what}: {type(light).__name__} has no LuxCore equivalent")
@@ -1110,6 +1224,11 @@ class _Writer:
             if isinstance(light, L.EnvironmentLight) and (light.filename or light.image is not None) \
                     and not np.allclose(m, np.eye(4)):
                 self.put(pre + "transformation", nums(m.T.reshape(-1)))
+            # the volume light paths start in (slg/scene/parselights.cpp `volume`,
+            # used by BIDIRCPU's light subpaths, bidircputhread.cpp); without it
+            # they start in the world default volume, or none
+            if light.medium and light.medium in self.scene.media:
+                self.put(pre + "volume", quote(self.id("volume", light.medium)))
 
     def sun_gain(self, sun: L.SunLight, what: str) -> str:
         """LuxCore's sun is the Preetham sun (slg/lights/sunlight.cpp), rendering
@@ -1281,16 +1400,17 @@ def tessellate_sphere(radius: float, n_theta: int = 48, n_phi: int = 96) -> S.Me
     T_, P_ = np.meshgrid(th, ph, indexing="ij")
     nrm = np.stack([np.sin(T_) * np.cos(P_), np.sin(T_) * np.sin(P_), np.cos(T_)], -1).reshape(-1, 3)
     uv = np.stack([P_ / (2 * math.pi), 1 - T_ / math.pi], -1).reshape(-1, 2)
-    idx = []
     w = n_phi + 1
-    for i in range(n_theta):
-        for j in range(n_phi):
-            a, b, c, d = i * w + j, i * w + j + 1, (i + 1) * w + j, (i + 1) * w + j + 1
-            if i != 0:
-                idx.append((a, c, b))
-            if i != n_theta - 1:
-                idx.append((b, c, d))
-    return S.MeshData(nrm * radius, np.array(idx), nrm, uv)
+    i, j = np.meshgrid(np.arange(n_theta), np.arange(n_phi), indexing="ij")
+    a, b = i * w + j, i * w + j + 1
+    c, d = a + w, b + w
+    # per quad (row-major) the triangles (a, c, b) and (b, c, d); none of
+    # the first kind in the top row or of the second in the bottom row (poles)
+    tris = np.stack([np.stack([a, c, b], -1), np.stack([b, c, d], -1)], 2)  # (n_theta, n_phi, 2, 3)
+    keep = np.ones((n_theta, n_phi, 2), bool)
+    keep[0, :, 0] = False
+    keep[n_theta - 1, :, 1] = False
+    return S.MeshData(nrm * radius, tris[keep], nrm, uv)
 
 
 def tessellate_disk(radius: float, inner: float, height: float, n: int = 96) -> S.MeshData:
@@ -1336,5 +1456,15 @@ def write(scene: Scene, out: Output, diagnostics: Diagnostics, main_name: str = 
     # pyluxcore 2.11 has sky2 (Hosek-Wilkie) and sun (Preetham) but no Preetham
     # sky (slg/scene/parselights.cpp): that one is baked into an infinite light
     scene = bake_sky_lights(scene, diagnostics, target="luxcore", models=("preetham",), kinds=(L.SkyLight,))
+    # LuxCore's sun and sky2 take the sun's elevation from world +z (slg/lights/
+    # sunlight.cpp, sky2light.cpp: SphericalTheta of the world direction): about
+    # another up axis (Mitsuba's and Tungsten's +y) the sun renders black and
+    # the sky wrong (measured: Bitterli classroom 20x too dark), so they are baked
+    tilted = [x for x in scene.lights if isinstance(x, (L.SunLight, L.SkyLight))
+              and not np.allclose(np.asarray(x.up, dtype=float), (0.0, 0.0, 1.0))]
+    if tilted:
+        diagnostics.add("approximated", f"sun/sky about up {tuple(tilted[0].up)}: LuxCore's sun and sky "
+                        "are about +z; baked into an environment map and a distant light", None, "warning", FMT)
+        scene = bake_sky_lights(scene, diagnostics, target="luxcore")
     _Writer(scene, out, diagnostics, main_name).run()
     return main_name

@@ -5,8 +5,6 @@ from __future__ import annotations
 import re
 
 from .. import Format, register
-from . import read as _read
-from . import write as _write
 
 # Directives pbrt does not have, or LuxRender's Film/material vocabulary.
 _LUX_HINT = re.compile(r'^\s*(SurfaceIntegrator|VolumeIntegrator|MakeNamedVolume|LightGroup|PortalShape|Renderer|'
@@ -26,11 +24,14 @@ STATUS = {
 }
 
 
+# The reader and the writer are imported on first use (start-up time).
 def _reader(path, diagnostics):
+    from . import read as _read
     return _read.read(path, diagnostics)
 
 
 def _writer(scene, out, diagnostics, main_name):
+    from . import write as _write
     return _write.write(scene, out, diagnostics, main_name)
 
 

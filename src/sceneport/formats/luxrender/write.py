@@ -56,6 +56,22 @@ class _Writer:
         self.noted: set[str] = set()
         self.extra_textures = 0
         self.written_textures: set[str] = set()
+        # LuxRender keeps volumes and materials apart, but ParseLXS puts both
+        # into LuxCore's one namespace and fails on a volume named like a
+        # material ("You can not replace a material with the volume";
+        # LuxBlend names a glass's volume after it): such a volume is renamed.
+        self.volume_names: dict[str, str] = {}
+        taken = set(scene.materials) | set(scene.media)
+        for name in sorted(scene.media):
+            written = name
+            if name in scene.materials:
+                written, k = f"{name}_volume", 2
+                while written in taken:
+                    written, k = f"{name}_volume{k}", k + 1
+                taken.add(written)
+                self.note("approximated", f"volume '{name}' written as '{written}' (LuxCore's ParseLXS keeps "
+                          "volumes and materials in one namespace)", "note")
+            self.volume_names[name] = written
 
     def note(self, code: str, message: str, severity: str = "warning"):
         if message in self.noted:
@@ -73,7 +89,10 @@ class _Writer:
 
     # ----------------------------------------------------------------- values
 
-    def colour(self, v, what: str) -> tuple[float, float, float]:
+    def colour(self, v, what: str, kind: str = "reflectance") -> tuple[float, float, float]:
+        """`kind` says what a sampled spectrum stands for (assets/spectra.py
+        `spectrum_to_rgb`); a light's ("emission") is taken at luminance 1,
+        the model's rule for non-RGB light spectra (scene/lights.py)."""
         if isinstance(v, (int, float)):
             return (float(v),) * 3
         if isinstance(v, RGB):
@@ -85,7 +104,9 @@ class _Writer:
         if isinstance(v, SampledSpectrum):
             from ...assets.spectra import spectrum_to_rgb
             self.note("approximated", f"{what}: a sampled spectrum written as RGB")
-            return tuple(float(c) for c in spectrum_to_rgb(v.wavelengths, v.values, "reflectance"))
+            rgb = tuple(max(float(c), 0.0) for c in spectrum_to_rgb(v.wavelengths, v.values, kind))
+            y = rgb_luminance(RGB(*rgb))
+            return tuple(c / y for c in rgb) if kind == "emission" and y > 0 else rgb
         if isinstance(v, Blackbody):
             from ...scene.spectra import blackbody_rgb
             self.note("approximated", f"{what}: a blackbody written as RGB")
@@ -148,7 +169,13 @@ class _Writer:
         ps.append(f'"float screenwindow" [{fmt_list((x0, x1, y0, y1))}]')
         if c.lens_radius > 0 and ctype != "environment":
             ps.append(f'"float lensradius" [{fmt(c.lens_radius)}]')
-        if c.focus_distance not in (1e6, 1e30) and ctype != "environment":
+        if c.lens_radius > 0 and ctype != "environment" and c.focus_distance >= 1e6:
+            # Focus at infinity: LuxRender's default 1e30 is fine in LuxRender
+            # (cameras/perspective.cpp divides by it), but ParseLXS hands it to
+            # LuxCore, whose thin lens overflows (black image, measured).
+            from ..luxcore.write import FOCUS_AT_INFINITY
+            ps.append(f'"float focaldistance" [{fmt(min(c.focus_distance, FOCUS_AT_INFINITY))}]')
+        elif c.focus_distance not in (1e6, 1e30) and ctype != "environment":
             ps.append(f'"float focaldistance" [{fmt(c.focus_distance)}]')
         if (c.shutter_open, c.shutter_close) != (0.0, 1.0):
             ps += [f'"float shutteropen" [{fmt(c.shutter_open)}]', f'"float shutterclose" [{fmt(c.shutter_close)}]']
@@ -247,7 +274,8 @@ class _Writer:
     def volumes(self):
         for name, med in self.scene.media.items():
             if isinstance(med, MD.UnknownMedium) and med.source_format == FORMAT:
-                self.directive(f'MakeNamedVolume "{name}" "{med.type}"', [_raw(k, v) for k, v in med.params.items()])
+                self.directive(f'MakeNamedVolume "{self.volume_names[name]}" "{med.type}"',
+                               [_raw(k, v) for k, v in med.params.items()])
                 continue
             if isinstance(med, MD.GridMedium) and self.grid_volume(name, med):
                 continue
@@ -259,7 +287,11 @@ class _Writer:
             ss = tuple(x * med.scale for x in self.colour(med.sigma_s, f"medium {name}"))
             ps = [f'"color sigma_a" [{fmt_list(sa)}]', f'"color sigma_s" [{fmt_list(ss)}]',
                   f'"color g" [{fmt_list((med.g,) * 3)}]']
-            self.directive(f'MakeNamedVolume "{name}" "homogeneous"', ps)
+            self.directive(f'MakeNamedVolume "{self.volume_names[name]}" "homogeneous"', ps)
+            # luxcore/luxparser/luxparse.y DefineVolume knows only the misspelt
+            # "homogenous" (which LuxCore then rejects): measured, a clear volume
+            self.note("unsupported", f"medium \"{name}\": pyluxcore's ParseLXS reads a homogeneous volume as "
+                      "clear (no scattering, no absorption); LuxRender v1 does not", "note")
         if self.scene.media:
             self.emit()
 
@@ -301,7 +333,7 @@ class _Writer:
             ps.append(f'"texture {key}" ["{tex}"]')
         size, _ = dg.step_size(med.transform, med.p0, med.p1, density.shape)
         ps += [f'"color g" [{fmt_list((med.g,) * 3)}]', f'"float stepsize" [{fmt(size)}]']
-        self.directive(f'MakeNamedVolume "{name}" "heterogeneous"', ps)
+        self.directive(f'MakeNamedVolume "{self.volume_names[name]}" "heterogeneous"', ps)
         return True
 
     def textures(self):
@@ -673,6 +705,15 @@ class _Writer:
                 else:
                     fn = self.asset(fn)
                 body += [f'"string mapname" ["{fn}"]', f'"float gamma" [{fmt(gamma)}]']
+            elif light.image is not None:  # a baked sky (passes/sky.py): linear, in the canonical frame
+                from ...assets.envmap import equal_area_to_equirect
+                from ...assets.images import write_image
+                img = np.asarray(light.image, dtype=np.float32)
+                if light.mapping != "equirect":
+                    img = equal_area_to_equirect(img)
+                rel = self.out.unique(f"assets/{light.image_name or 'sky'}.exr")
+                write_image(self.out.path(rel), img)
+                body += [f'"string mapname" ["{rel}"]', '"float gamma" [1]']
             if light.illuminance is not None or light.power is not None:
                 self.note("dropped", "environment light illuminance/power normalisation is not written")
         elif isinstance(light, L.SunLight):
@@ -724,7 +765,7 @@ class _Writer:
             # P*eff as the power: nothing to convert.
             lum = 1.0
         else:
-            rgb = self.colour(colour, what)
+            rgb = self.colour(colour, what, kind="emission")
             lum = rgb_luminance(RGB(*rgb))
         ps = [f'"texture L" ["{tex}"]' if tex else f'"color L" [{fmt_list(rgb)}]', f'"float gain" [{fmt(scale)}]']
         # ParseLXS reads the efficacy from a misspelt "efficency" (default 17,
@@ -765,7 +806,7 @@ class _Writer:
             # LuxRender restores the graphics state at ObjectEnd (read.py).
             self.state = {"material": None, "inside": None, "outside": None}
         plain = [s for s in self.scene.shapes if s.emission is None]
-        # Shapes with media after those without: a volume cannot be unset.
+        # Shapes with media after those without: fewer vacuum resets.
         plain.sort(key=lambda s: s.media is not None)
         for s in plain:
             self.shape(s)
@@ -800,10 +841,9 @@ class _Writer:
         outside = s.media.outside if s.media else None
         for key, name, directive in (("inside", inside, "Interior"), ("outside", outside, "Exterior")):
             if name != self.state[key]:
-                if name is None:
-                    self.note("approximated", "a shape without a volume after one with: it keeps the previous volume")
-                    continue
-                self.emit(f'{directive} "{name}"')
+                # Interior/Exterior stay in the graphics state; "" would unset
+                # them in LuxRender (lux core/context.cpp) but ParseLXS rejects it.
+                self.emit(f'{directive} "{self.volume_names.get(name, name) if name else self.vacuum()}"')
                 self.state[key] = name
         if s.emission is not None and emit_light:
             em = s.emission
@@ -820,6 +860,16 @@ class _Writer:
         if s.reverse_orientation:
             self.emit("ReverseOrientation")
 
+    def vacuum(self) -> str:
+        """A volume that is no volume, to reset Interior/Exterior: "clear"
+        with no absorption and index 1 (lux volumes/clearvolume.cpp: fresnel
+        defaults to 1.5)."""
+        name = "sceneport-vacuum"
+        if name not in self.noted:
+            self.noted.add(name)
+            self.pre_world.append(f'MakeNamedVolume "{name}" "clear" "color absorption" [0 0 0] "float fresnel" [1]')
+        return name
+
     def default_material(self) -> str:
         name = "sceneport-default"
         if name not in self.scene.materials and name not in self.noted:
@@ -834,6 +884,12 @@ class _Writer:
             return "trianglemesh", self.mesh(primitive_mesh(s))
         if isinstance(s, S.TriangleMesh):
             return self.mesh_shape(s.mesh)
+        if isinstance(s, (S.Sphere, S.Disk, S.Cylinder)):
+            # luxcore/luxparser/luxparse.y reads only trianglemesh, mesh and
+            # plymesh ("LuxCore doesn't support the shape type"), then fails on
+            # the object left without a shape ("Missing shape in object definition")
+            self.note("unsupported", f"pyluxcore's ParseLXS cannot read LuxRender's {type(s).__name__.lower()} "
+                      "shape and refuses the file; LuxRender v1 reads it", "note")
         if isinstance(s, S.Sphere):
             ps = [f'"float radius" [{fmt(s.radius)}]']
             if s.z_min is not None:
@@ -942,10 +998,11 @@ class _Writer:
         self.shapes()
         self.lines[world_start:world_start] = self.pre_world
         medium = self.scene.options.camera.medium
-        if medium:
+        if medium or self.state.get("outside"):
             # ParseEnd: the camera's volume is the exterior in effect at WorldEnd
+            # (lux core/context.cpp; ParseLXS: the last Exterior), not a shape's
             self.emit()
-            self.emit(f'Exterior "{medium}"')
+            self.emit(f'Exterior "{self.volume_names.get(medium, medium) if medium else self.vacuum()}"')
         self.emit()
         self.emit("WorldEnd")
         self.out.write_text(self.main_name, "\n".join(self.lines) + "\n")
@@ -981,4 +1038,15 @@ def _raw(key: str, values) -> str:
 def write(scene: Scene, out: Output, diagnostics: Diagnostics, main_name: str = "scene.lxs") -> str:
     if not main_name.endswith(".lxs"):
         raise SceneError(f"a LuxRender scene file must end in .lxs, not '{main_name}'")
+    # LuxRender's sun and sky take the sun's elevation from world +z (lux
+    # lights/sun.cpp, sky.cpp: SphericalTheta of the world direction): about
+    # another up axis the sun is black; baked, as for LuxCore (luxcore/write.py)
+    tilted = [x for x in scene.lights if isinstance(x, (L.SunLight, L.SkyLight))
+              and not np.allclose(np.asarray(x.up, dtype=float), (0.0, 0.0, 1.0))]
+    if tilted:
+        from ...passes.sky import bake_sky_lights
+        diagnostics.add("approximated", f"sun/sky about up {tuple(tilted[0].up)}: LuxRender's sun and sky "
+                        "are about +z; baked into an environment map and a distant light", None, "warning",
+                        (scene.source_format, FORMAT))
+        scene = bake_sky_lights(scene, diagnostics, target=FORMAT)
     return _Writer(scene, out, diagnostics, main_name).run()

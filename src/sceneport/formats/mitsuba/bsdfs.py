@@ -127,9 +127,13 @@ class BsdfLowering:
             inner, = self.inner_bsdfs(b, 1)
             base = self.make_material(inner, name)
             if t == "bumpmap":
+                # mitsuba3 src/bsdfs/bumpmap.cpp takes its one texture child
+                # whatever its name (mitsuba-data docs name it)
                 tex = b.child_plugins("texture")
-                if not tex:
-                    raise SceneError("bsdf 'bumpmap' needs a nested texture", b.loc)
+                tex += [pr.value for nm, pr in sorted(b.props.items())
+                        if pr.kind == "plugin" and pr.value.tag == "texture" and b.get(nm)]
+                if len(tex) != 1:
+                    raise SceneError(f"bsdf 'bumpmap' needs one nested texture, found {len(tex)}", b.loc)
                 base.bump = T.TextureRef(self.texture(tex[0], "float", name + ".bump"))
                 if b.float("scale", 1.0) != 1.0:
                     base.bump = T.TextureRef(self._scale_tex(name + ".bumpscale", base.bump, b.float("scale")))
@@ -149,6 +153,9 @@ class BsdfLowering:
             return base
         if t == "blendbsdf":
             a, c = self.inner_bsdfs(b, 2)
+            plastic = self.pbrt_v3_plastic(b, a, c, name)
+            if plastic is not None:
+                return plastic
             # mitsuba3 blendbsdf.cpp: weight 1 selects the second bsdf = canonical amount.
             return M.Mix(name=name, materials=(self.material(a), self.material(c)), amount=v("weight", 0.5, "float"))
         if t == "mixturebsdf":
@@ -237,6 +244,50 @@ class BsdfLowering:
         else:
             h.eumelanin, h.pheomelanin = b.float("eumelanin", 1.3), b.float("pheomelanin", 0.2)
         return h
+
+    def pbrt_v3_plastic(self, b: X.Plugin, a: X.Plugin, c: X.Plugin, name: str) -> M.CoatedDiffuse | None:
+        """A blend of a diffuse and a k-0 conductor of constant weight is
+        pbrt-v3 plastic (conductor eta 1/1.5) or uber (any other eta): the
+        Mitsuba writer's form of them (passes/coated.py pbrt_v3_blend),
+        read back as that material. None for any other blend."""
+        from ...passes.coated import pbrt_v3_from_blend
+        w = b.props.get("weight")
+        eta, k = c.props.get("eta"), c.props.get("k")
+        if not (a.type == "diffuse" and c.type in ("conductor", "roughconductor") and w is not None
+                and w.kind == "float" and eta is not None and eta.kind == "float" and float(eta.value) > 0
+                and k is not None and k.kind == "float" and float(k.value) == 0.0
+                and not (c.has("material") or c.has("ext_eta"))):
+            return None
+        for p in (a, c):
+            self.visit(p)
+            self.check_known(p)
+            if p.has("ensure_energy_conservation"):
+                p.get("ensure_energy_conservation")  # 0.6: the writer's reflectances above 1 kept
+        weight = b.float("weight")
+        model, coat_eta, kd_factor, ks_factor = pbrt_v3_from_blend(weight, c.float("eta"))
+        c.float("k")
+        kd = self.value(a, "reflectance" if a.has("reflectance") or not a.v06 else "diffuse_reflectance", 0.5,
+                        "spectrum", name)
+        ks = self.value(c, "specular_reflectance", 1.0, "spectrum", name)
+        rough = self.roughness(c) if c.type == "roughconductor" else M.Roughness()
+
+        def part(v, f, what):
+            if isinstance(v, T.TextureRef):
+                tex_name = f"{name}.{what}"
+                while tex_name in self.scene.textures:
+                    tex_name = self.fresh(f"{name}.{what}")
+                self.scene.textures[tex_name] = T.ScaleTexture(tex_name, "spectrum", tex=v, scale=f)
+                return T.TextureRef(tex_name)
+            product = scaled(v, f)
+            if product is None:
+                self.warn("approximated", f"blendbsdf read as pbrt-v3 {model[8:]}: its {what} (a named or "
+                          f"blackbody spectrum) is kept without the blend's factor {f:g}", b.loc)
+                return v
+            return product
+
+        return M.CoatedDiffuse(name=name, one_sided=True, diffuse=part(kd, kd_factor, "Kd"),
+                               specular=part(ks, ks_factor, "Ks"), eta=coat_eta, roughness=rough, thickness=0.0,
+                               model=model)
 
     def _scale_tex(self, name, tex, s):
         self.scene.textures[name] = T.ScaleTexture(name, "float", tex=tex, scale=s)

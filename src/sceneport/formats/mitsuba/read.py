@@ -131,6 +131,7 @@ class _Reader(BsdfLowering):
             return s.float("value", 1.0), 1.0
         if s.type == "srgb":
             c = s.get("color", ("rgb",))
+            s.bool("unbounded", False)  # mitsuba3 src/spectra/srgb.cpp: lifts the [0, 1] check only
             return (c.value if c else RGB(1, 1, 1)), 1.0
         if s.type == "irregular":
             lam = X._floats(s.string("wavelengths", ""), X.Element("spectrum", {}, s.loc), "wavelengths")
@@ -467,8 +468,10 @@ class _Reader(BsdfLowering):
             cutoff = e.float("cutoff_angle", 20.0)
             beam = e.float("beam_width", cutoff * 3 / 4)  # mitsuba3 spot.cpp; 0.6 spot.cpp the same
             if e.has("texture"):
-                self.warn("dropped", "spot light texture is not kept", e.props["texture"].loc)
-                e.get("texture")
+                profile = self.spot_profile(e, cutoff)
+                if profile is not None:
+                    return L.SpotLight(transform=m, intensity=i, scale=s, cone_angle=cutoff, cone_delta=profile[1],
+                                       falloff=profile[0], medium=medium)
             return L.SpotLight(transform=m, intensity=i, scale=s, cone_angle=cutoff, cone_delta=cutoff - beam,
                                falloff="linear", medium=medium)
         if t == "directional":
@@ -508,6 +511,31 @@ class _Reader(BsdfLowering):
         if t == "projector":
             return self.projector(e, m)
         return L.UnknownLight(transform=m, type=t, source_format=self.fmt, params=self.unknown(e, "emitter"))
+
+    def spot_profile(self, e: X.Plugin, cutoff: float) -> tuple[str, float] | None:
+        """(falloff, cone_delta) of a spot whose `texture` is a radial
+        profile as sceneport writes it (passes/spot_profile.py: a linear
+        bitmap, beam_width = cutoff_angle); None, with a diagnostic, for any
+        other texture (the model's spot has no projected image)."""
+        from ...passes.spot_profile import recognise
+        pr = e.props["texture"]
+        e.get("texture")
+        tex = pr.value if pr.kind == "plugin" else None
+        if tex is not None:
+            self.visit(tex)
+        fn = tex.string("filename") if tex is not None and tex.type == "bitmap" else None
+        beam = e.float("beam_width", cutoff * 3 / 4)
+        if fn is not None and beam == cutoff:
+            full = self.find(fn, tex.props["filename"].loc)
+            if full is not None and os.path.splitext(full)[1].lower() not in EIGHT_BIT:
+                found = recognise(_projector_image(full, tex.props["filename"].loc), cutoff)
+                if found is not None:
+                    for name in ("wrap_mode", "filter_type", "raw"):  # a profile is smooth and black at the edge
+                        if tex.has(name):
+                            tex.get(name)
+                    return found
+        self.warn("dropped", "spot light texture is not kept (only a radial falloff profile is read)", pr.loc)
+        return None
 
     def projector(self, e: X.Plugin, m) -> L.ProjectionLight:
         """mitsuba3 src/emitters/projector.cpp as the model's projection light
@@ -662,11 +690,25 @@ class _Reader(BsdfLowering):
             self.visit(e)
             if e.type != "area":
                 raise SceneError(f"only an 'area' emitter can be attached to a shape, found '{e.type}'", e.loc)
-            rad, f = self.emission(e, "radiance")
+            tex_p = e.props.get("radiance")
+            if tex_p is not None and tex_p.kind == "plugin" and tex_p.value.tag == "texture":
+                # mitsuba3 area.cpp takes a texture too (mitsuba-data various_emitters):
+                # an image becomes the emission's image (pbrt-v4 "filename"), other
+                # textures a texture reference; writers say what they cannot take
+                e.get("radiance")
+                tex_name = self.texture(tex_p.value, "spectrum", f"{s.id or 'shape'}.emission")
+                tex = self.scene.textures.get(tex_name)
+                emission = L.AreaEmission(radiance=1.0, two_sided=False, filename=tex.filename) \
+                    if isinstance(tex, T.ImageTexture) else L.AreaEmission(radiance=T.TextureRef(tex_name))
+                self.warn("approximated", "a textured area emitter: its uv orientation and image encoding are "
+                          "each target's own", tex_p.loc)
+            else:
+                rad, f = self.emission(e, "radiance")
+                # mitsuba3 area.cpp: emits on the side the surface normal faces only.
+                emission = L.AreaEmission(radiance=rad, scale=f, two_sided=False)
             if e.has("sampling_weight"):
                 e.get("sampling_weight")
-            # mitsuba3 area.cpp: emits on the side the surface normal faces only.
-            common["emission"] = L.AreaEmission(radiance=rad, scale=f, two_sided=False)
+            common["emission"] = emission
         inside = self.medium(s.get("interior", ("plugin",)).value) if s.has("interior") else None
         outside = self.medium(s.get("exterior", ("plugin",)).value) if s.has("exterior") else None
         if inside or outside:
@@ -676,23 +718,22 @@ class _Reader(BsdfLowering):
             # Mitsuba bakes to_world into the vertices and takes the face normal
             # from the world-space cross product, so a mirroring to_world turns it
             # over; canonical (pbrt) keeps the object-space side (shapes.py).
+            # (A mirrored 0.6 serialized mesh is turned back by 0.6 itself, and
+            # the model holds the turned indices: _load_mesh `turn`, so the
+            # rule here holds for it too.)
             # Vertex normals (transformed as normals) decide when the mesh has
             # them, and it has them unless face_normals (given, or computed as
             # Mitsuba computes them: _load_mesh): then nothing turns (measured
             # with Mitsuba 3 renders, tests/test_mitsuba_read.py emitting-side
-            # tests). Only a mirrored mesh is loaded here to know. Mitsuba
+            # tests). Only a mirrored mesh is loaded here to know. Mitsuba 3
             # picks the medium by the face normal all the same (mitsuba3
-            # interaction.h target_medium uses si.n): where most triangles
-            # face away from their normals (given normals, mirrored), the
-            # media swap sides in the model.
+            # interaction.h target_medium uses si.n): split_by_winding.
             mesh = self.mesh(s, m)
             if np.linalg.det(m[:3, :3]) < 0 and mesh.normals is None:
                 flip = not flip
-            if "media" in common and mesh.normals is not None:
-                from ...assets.normals import winding_disagrees
-                if 2 * int(winding_disagrees(mesh.positions, mesh.indices, mesh.normals, m).sum()) > len(mesh.indices):
-                    _swap_media(common)
             shape = S.TriangleMesh(**common, mesh=mesh, reverse_orientation=flip)
+            if "media" in common and not s.v06 and mesh.normals is not None:
+                return self.split_by_winding(shape, m, s)
         elif t == "sphere":
             c = s.point("center", np.zeros(3))
             # A mirroring to_world turns Mitsuba 3's sphere inside out (measured, as
@@ -738,6 +779,42 @@ class _Reader(BsdfLowering):
         else:
             shape = S.UnknownShape(**common, type=t, source_format=self.fmt, params=self.unknown(s, "shape"))
         return [shape]
+
+    def split_by_winding(self, shape: S.TriangleMesh, m: np.ndarray, s: X.Plugin) -> list:
+        """A Mitsuba 3 mesh with vertex normals and media, as canonical shapes.
+
+        Mitsuba 3 takes the medium from the winding's face normal (mitsuba3
+        include/mitsuba/render/interaction.h target_medium: dot(d, si.n);
+        src/render/mesh.cpp compute_surface_interaction: si.n is the
+        world-space cross product, negated with the vertex normals by
+        flip_normals, so flip_normals changes nothing here), the canonical
+        model from the vertex normals (pbrt). Triangles whose winding faces
+        away from their normals (a mirroring to_world turns every one; a
+        mesh can hold both kinds) are a shape of their own, with the media
+        swapped; the emitting side needs no split (mitsuba3 area.cpp takes
+        the shading normal's side, as pbrt). Mitsuba 0.6 is not split: it
+        turns the face normal toward the vertex normals, as pbrt (0.6
+        include/mitsuba/render/skdtree.h)."""
+        import dataclasses
+        from ...assets.normals import winding_sides
+        from ...passes.meshes import triangle_subset
+        mesh = shape.mesh
+        away, mixed = winding_sides(mesh.positions, mesh.indices, mesh.normals, m)
+        if mixed.any():
+            self.warn("approximated", f"{s.type} shape: {int(mixed.sum())} of {len(mixed)} triangles have vertex "
+                      "normals on both sides of the face; Mitsuba's medium side (the winding's) holds for the whole "
+                      "triangle, the model's (the normals') changes inside it: the side of their sum is used", s.loc)
+        if not away.any():
+            return [shape]
+        swapped = dataclasses.replace(shape, media=S.MediumInterface(shape.media.outside, shape.media.inside))
+        if away.all():
+            return [swapped]
+        self.warn("approximated", f"{s.type} shape: {int(away.sum())} of {len(away)} triangles face away from their "
+                  "vertex normals, so Mitsuba puts the media on the other sides there: they are a shape of their "
+                  "own with the media swapped", s.loc, "note")
+        swapped.name = f"{shape.name}-swapped-media" if shape.name else ""
+        return [dataclasses.replace(shape, mesh=S.MeshData(**triangle_subset(mesh, ~away))),
+                dataclasses.replace(swapped, mesh=S.MeshData(**triangle_subset(mesh, away)))]
 
     def curves(self, s: X.Plugin, common: dict) -> S.Curves:
         """mitsuba3 src/shapes/bsplinecurve.cpp: uniform cubic b-splines, a
@@ -826,11 +903,21 @@ class _Reader(BsdfLowering):
         else:
             flip_tc = False
         index = s.int("shape_index", 0) if s.type == "serialized" else 0
-        for opt in ("max_smooth_angle",):
-            if s.has(opt):
-                self.warn("dropped", f"'{opt}' (normal smoothing up to a crease angle) is not kept; the "
-                          "file's normals, or smooth normals over every edge, are used", s.props[opt].loc)
-                s.get(opt)
+        smooth_angle = None  # maxSmoothAngle (Mitsuba 0.6 only): assets/normals.max_smooth_angle_mesh
+        if s.has("max_smooth_angle"):
+            angle_loc = s.props["max_smooth_angle"].loc
+            if not s.v06:
+                # mitsuba3 src/shapes/obj.cpp, ply.cpp, serialized.cpp have no such
+                # property: Mitsuba 3 rejects the file ("unreferenced property").
+                self.warn("unsupported", "'max_smooth_angle' is a Mitsuba 0.6 option that Mitsuba 3 does not have "
+                          "(it rejects the file); ignored", angle_loc)
+                s.get("max_smooth_angle")
+            elif face_normals:
+                # 0.6 obj.cpp, ply.cpp, serialized.cpp: Log(EError, ...)
+                raise SceneError("'maxSmoothAngle' and 'faceNormals' cannot be given together (Mitsuba 0.6 "
+                                 "refuses them)", angle_loc)
+            else:
+                smooth_angle = s.float("max_smooth_angle")
         kind = s.type
         # The file's own uv convention, for writers that copy it: a PLY read
         # with flip_tex_coords stores v up (pbrt's PLY convention, "ply"); one
@@ -840,12 +927,33 @@ class _Reader(BsdfLowering):
         def report_lost(what: str) -> None:  # called when the mesh is loaded (by a writer): it is lost then
             self.warn("dropped", f"{kind} '{fn}': {what} not kept (the canonical mesh has no vertex colours)", floc)
 
+        v06 = s.v06
+
         def report_partial_normals() -> None:
+            if v06:
+                # 0.6 obj.cpp createMesh: a run with some vn gives its other corners
+                # Normal(0) and computeNormals keeps them; a run without vn is computed.
+                self.warn("approximated", f"obj '{fn}': only some faces have normals (vn); Mitsuba 0.6 keeps them "
+                          "and gives the other corners of their g/usemtl run a zero normal (obj.cpp), here all "
+                          "normals are computed smooth, per run", floc)
+                return
             self.warn("approximated", f"obj '{fn}': only some faces have normals (vn); Mitsuba 3 leaves the "
                       "other vertices' normals unset (obj.cpp), here all are computed smooth", floc)
 
+        # 0.6 serialized.cpp swaps idx[0] and idx[1] of every triangle when
+        # toWorld mirrors (det3x3 < 0), before computeNormals and
+        # rebuildTopology; 0.6 obj.cpp and ply.cpp do not, nor does Mitsuba 3.9.
+        turn = s.v06 and kind == "serialized" and bool(np.linalg.det(to_world[:3, :3]) < 0)
+        # 0.6 obj.cpp: one TriMesh per run of faces between g and usemtl lines, unless `collapse`.
+        obj_runs = s.v06 and kind == "obj" and not s.bool("collapse", False)
+        if smooth_angle is not None:
+            # A new kind of mesh: no writer may copy the file for it.
+            return S.MeshData(loader=lambda: _max_smooth_angle(
+                _load_mesh(kind, full, index, flip_tc, True, report_lost, to_world, turn=turn), smooth_angle,
+                to_world, obj_runs),
+                source_file=full, source_format=f"{file_format}+max_smooth_angle")
         return S.MeshData(loader=lambda: _load_mesh(kind, full, index, flip_tc, face_normals, report_lost,
-                                                    to_world, report_partial_normals),
+                                                    to_world, report_partial_normals, turn, obj_runs),
                           source_file=full, source_format=file_format)
 
     # ------------------------------------------------------------------ sensor
@@ -1089,10 +1197,17 @@ _PLY_COLOUR = re.compile(r"vertex\.(red|green|blue|alpha|r|g|b|a|diffuse_\w+)$")
 
 
 def _load_mesh(kind: str, path: str, index: int, flip_tc: bool, face_normals: bool | None,
-               report_lost=None, to_world=None, report_partial_normals=None) -> dict:
+               report_lost=None, to_world=None, report_partial_normals=None, turn: bool = False,
+               obj_runs: bool = False) -> dict:
     """Arrays in canonical form: uv (0, 0) at the bottom-left. Vertex colours
     of the file (the mesh readers name them in ``info["unused"]``) are
     passed to `report_lost`: the canonical mesh does not hold them.
+
+    `turn`: every triangle's winding turned, as Mitsuba 0.6 turns a
+    serialized mesh under a mirroring toWorld (before its normals are
+    computed), so that the model's indices are the ones 0.6 renders.
+    `obj_runs`: the normals an OBJ without vn gets are computed as 0.6 does,
+    per run of faces, with vertices welded by value (_obj06_smooth_normals).
 
     Without face_normals, a mesh whose file has no normals gets the smooth
     normals Mitsuba computes for it (ply.cpp, obj.cpp, serialized.cpp call
@@ -1126,6 +1241,8 @@ def _load_mesh(kind: str, path: str, index: int, flip_tc: bool, face_normals: bo
     if colours and report_lost is not None:
         report_lost(", ".join(colours))
     arrays = dict(arrays)
+    if turn:
+        arrays["indices"] = np.asarray(arrays["indices"])[:, [1, 0, 2]]
     uv = arrays.get("uvs")
     if uv is not None and flip_to_canonical:
         uv = np.array(uv, dtype=np.float64, copy=True)
@@ -1137,8 +1254,95 @@ def _load_mesh(kind: str, path: str, index: int, flip_tc: bool, face_normals: bo
         from ...assets.normals import angle_weighted_normals
         if kind == "obj" and "normals" in info.get("dropped", []) and report_partial_normals is not None:
             report_partial_normals()
-        arrays["normals"] = angle_weighted_normals(arrays["positions"], arrays["indices"], to_world)
+        if obj_runs:
+            arrays.update(_obj06_smooth_normals(arrays, _obj06_runs(arrays), to_world))
+        else:
+            arrays["normals"] = angle_weighted_normals(arrays["positions"], arrays["indices"], to_world)
     return arrays
+
+
+def _obj06_runs(arrays: dict) -> np.ndarray | None:
+    """A run number per triangle of an OBJ read by read_obj, or None when
+    all are one run. 0.6 obj.cpp makes a TriMesh of each run of faces
+    between `g` and `usemtl` lines (createMesh at each line that follows
+    faces); here a run ends where the faces' group or material changes: an
+    `o` line starts a group here, not in 0.6, and two `g` (or `usemtl`)
+    lines of one name around faces are one run here, two in 0.6."""
+    groups, materials = arrays.get("face_groups"), arrays.get("face_materials")
+    if groups is None or materials is None or len(groups) < 2:
+        return None
+    change = (groups[1:] != groups[:-1]) | (materials[1:] != materials[:-1])
+    if not change.any():
+        return None
+    return np.concatenate([[0], np.cumsum(change)])
+
+
+def _obj06_smooth_normals(arrays: dict, runs, to_world) -> dict:
+    """Positions, indices, uvs and normals of an OBJ without vn as Mitsuba
+    0.6 makes them (0.6 src/shapes/obj.cpp createMesh, then
+    src/librender/trimesh.cpp computeNormals on each TriMesh):
+
+    - each run (`runs`, a number per triangle; None: one run) is a mesh of
+      its own, so a vertex two runs share is one vertex in each, with the
+      normal of its own run's faces: a crease along the runs' border where
+      one smooth mesh would blend the two sides;
+    - within a run the corners are welded by value (createMesh keys its
+      vertex map on the position, normal and uv read as float; without vn
+      the normal is 0 for all), so coincident vertices that the file keeps
+      apart are smoothed together (Mitsuba 3 keys on the index triple and
+      keeps them apart). The model's vertices stay the file's (one per run
+      that uses it): the welding decides the normals only.
+
+    Normals as assets/normals.angle_weighted_normals on the world-space
+    vertices of `to_world`; the triangles keep their order and corners."""
+    from ...assets.normals import angle_weighted_normals
+    p = np.asarray(arrays["positions"], np.float64).reshape(-1, 3)
+    idx = np.asarray(arrays["indices"]).reshape(-1, 3)
+    uv = arrays.get("uvs")
+    n = len(p)
+    if runs is None:
+        vertex = np.arange(n)  # the model's vertex k is the file's vertex vertex[k]
+        run = np.zeros(n, np.int64)
+        corners = idx
+    else:
+        pair, corners = np.unique(np.repeat(np.asarray(runs, np.int64), 3) * n + idx.ravel(), return_inverse=True)
+        vertex, run = pair % n, pair // n
+        corners = corners.reshape(-1, 3)
+    # The welding key of each model vertex: (run, x, y, z, u, v) as float32
+    # (0.6 reads them as Float), in lexicographic order.
+    key = [run] + [p[vertex, a].astype(np.float32) for a in range(3)]
+    if uv is not None:
+        uv32 = np.asarray(uv).reshape(-1, 2)[vertex].astype(np.float32)
+        key += [uv32[:, 0], uv32[:, 1]]
+    order = np.lexsort(key[::-1])
+    starts = np.zeros(len(order), bool)  # where a new key begins in sorted order
+    starts[:1] = True
+    for column in key:
+        starts[1:] |= column[order[1:]] != column[order[:-1]]
+    welded = np.empty(len(order), np.int64)
+    welded[order] = np.cumsum(starts) - 1
+    welded_normals = angle_weighted_normals(p[vertex[order[starts]]], welded[corners], to_world)
+    out = {"normals": welded_normals[welded]}
+    if runs is not None:
+        out["positions"] = p[vertex]
+        out["uvs"] = None if uv is None else np.asarray(uv).reshape(-1, 2)[vertex]
+        out["indices"] = corners.astype(np.int32 if len(vertex) < 2 ** 31 else np.int64)
+    return out
+
+
+def _max_smooth_angle(arrays: dict, angle: float, to_world, obj_runs: bool) -> dict:
+    """The arrays of a mesh loaded without normals (and with 0.6's winding:
+    _load_mesh `turn`), as Mitsuba 0.6 makes them with maxSmoothAngle
+    (assets/normals.max_smooth_angle_mesh). `obj_runs`: 0.6 obj.cpp makes a
+    mesh of each run of faces between `g` and `usemtl` lines, each rebuilt
+    on its own (_obj06_runs)."""
+    from ...assets.normals import max_smooth_angle_mesh
+    parts = _obj06_runs(arrays) if obj_runs else None
+    smooth = max_smooth_angle_mesh(arrays["positions"], arrays["indices"], arrays.get("uvs"), angle, to_world,
+                                   parts)
+    # rebuildTopology drops the file's normals and tangents; triangles keep their order (face_ids stay)
+    return {**arrays, "positions": smooth["positions"], "indices": smooth["indices"], "uvs": smooth["uvs"],
+            "normals": smooth["normals"], "tangents": None}
 
 
 def _swap_media(common: dict) -> None:

@@ -40,13 +40,14 @@ from ...scene.scene import Scene
 from ...scene.spectra import (RGB, Blackbody, NamedSpectrum, SampledSpectrum, blackbody_peak_over_luminance,
                                blackbody_rgb, sampled_luminance)
 from ..pbrt.spectra_data import GLASS_ETA, METAL_RGB
-from .sky import SKY06_TO_CANONICAL, SUN06_TO_CANONICAL
-from .envsum import canonical_equirect, sum_environments, summable
 
 # Mitsuba light space -> canonical (pbrt) light space for environment maps
 # (FORMAT-FACTS "Environment maps": p = (-m.z, m.x, m.y)); Mitsuba to_world = T . A.
 ENV_A = np.array([[0, 0, -1, 0], [1, 0, 0, 0], [0, 1, 0, 0], [0, 0, 0, 1]], dtype=np.float64)
 CAMERA_MIRROR = np.diag([-1.0, 1.0, 1.0, 1.0])
+# The largest thin-lens focus distance written: as good as infinity, and far
+# from where Mitsuba's float arithmetic overflows (measured: NaN rays from 1e20).
+_FOCUS_AT_INFINITY = 1e15
 
 # Conductor presets both versions know (mitsuba3 src/render/ior.h via
 # complex_ior_from_file and resources/data/ior/*.spd; mitsuba 0.6 data/ior).
@@ -407,7 +408,7 @@ class _Writer:
                 self.roughness(el, m.roughness, what)
             return el, False
         if isinstance(m, M.CoatedDiffuse):
-            if m.model == "pbrt-v3-plastic":
+            if m.model in ("pbrt-v3-plastic", "pbrt-v3-uber"):
                 el = self.pbrt_v3_plastic(m)
                 if el is not None:
                     return el, False
@@ -489,6 +490,14 @@ class _Writer:
                 if not _is_zero(m.diff_trans) or not _is_zero(m.flatness) or m.thin:
                     self.note("approximated", f"{what}: principled thin/flatness/diff_trans are not written "
                               "(Mitsuba 3 has them only in principledthin)")
+                if m.model == "gltf" and not (isinstance(m.metallic, (int, float)) and m.metallic >= 1):
+                    # Mitsuba 3's principled is Burley's (src/bsdfs/principled.cpp);
+                    # no Mitsuba 3 BSDF is glTF's Lambert + Fresnel-weighted GGX
+                    # (roughplastic adds internal scattering and 1/eta^2: 0.3-0.97x).
+                    # Measured against glTF's albedo: 1.03-1.10x, up to 1.24x at
+                    # grazing views for roughness 0.9 (tests/test_principled_agreement.py).
+                    self.note("approximated", f"{what}: glTF's metallic-roughness dielectric written as Burley's "
+                              "principled (Fresnel-modified diffuse with retro-reflection): 3-10% brighter", "note")
                 return el, not _is_zero(m.spec_trans)
             self.note("approximated", f"{what}: Mitsuba 0.6 has no principled BSDF; written as roughplastic")
             alpha = float(m.roughness) ** 2 if isinstance(m.roughness, (int, float)) else 0.25
@@ -510,7 +519,7 @@ class _Writer:
     def coated_conductor_v3(self, m: M.CoatedConductor) -> El:
         """Mitsuba 3 has no coating plugin (mitsuba3 src/bsdfs/): the coated
         conductor becomes a conductor whose normal-incidence reflectance is
-        the whole stack's (`_coated_conductor_k`: same eta, k solved), with
+        the whole stack's (`coated_conductor_k`: same eta, k solved), with
         the conductor's roughness. Measured against the smooth layered stack
         (the adding equation pbrt-v4's LayeredBxDF sums, bxdfs.h) on a
         sphere under a white sky, gold, copper, silver, aluminium: within
@@ -518,10 +527,12 @@ class _Writer:
         principled (metallic + clearcoat) 7-15% (tests/test_mitsuba_gaps.py).
         Lost: the coat's own highlight shape (its roughness) and a
         scattering medium in the layer."""
+        from ...assets.spectra import coated_conductor_k, conductor_k_for_reflectance
         what = f"material '{m.name}'"
         if m.reflectance is not None:
             r = self.resolve(m.reflectance)
-            eta, k = (RGB(1, 1, 1), _rgb_of(_reflectance_k(r))) if isinstance(r, (int, float, RGB)) else (None, None)
+            eta, k = ((RGB(1, 1, 1), _rgb_of(conductor_k_for_reflectance(r))) if isinstance(r, (int, float, RGB))
+                      else (None, None))
         else:
             eta, k = (self._metal_rgb(self.resolve(x), part, what)
                       for x, part in ((m.conductor_eta, "eta"), (m.conductor_k, "k")))
@@ -537,7 +548,7 @@ class _Writer:
         # even without a medium (bxdfs.h LayeredBxDF Tr); other sources' thickness
         # (Mitsuba 0.6 coating) only scales an absorption the model does not hold.
         crossing = math.exp(-float(thickness)) if self.scene.source_format == "pbrt-v4" else 1.0
-        base.eta, base.k = eta, _coated_conductor_k(eta, k, float(coat), crossing)
+        base.eta, base.k = eta, coated_conductor_k(eta, k, float(coat), crossing)
         self.note("approximated", f"{what}: Mitsuba 3 has no coating; the coated conductor is written as a "
                   "conductor with the coated stack's normal-incidence reflectance (k "
                   f"{tuple(round(c, 4) for c in base.k.as_tuple())}); the coat's own highlight"
@@ -655,34 +666,113 @@ class _Writer:
         return el, True
 
     def pbrt_v3_plastic(self, m: M.CoatedDiffuse) -> El | None:
-        """pbrt-v3 plastic is Kd Lambert + Ks Fresnel-weighted microfacet,
-        uncoupled (pbrt-v3 src/materials/plastic.cpp); Mitsuba's plastic
-        couples them (its diffuse part is attenuated by the coat, about 0.45x
-        for eta 1.5). The exact sum as a blendbsdf: (1 - w) diffuse(Kd / (1 - w))
-        + w roughconductor(Ks / w), the conductor with eta 1/1.5, k 0 being
-        pbrt-v3's FresnelDielectric(1.5, 1) reflection. None when Kd or Ks is
-        a texture (no scale texture in Mitsuba 3), eta is not 1.5, or
-        max Kd + max Ks > 1 (Kd / (1 - w) above 1)."""
+        """pbrt-v3 plastic (and uber's plastic part) written exactly: Kd
+        Lambert plus Ks times a Fresnel-weighted GGX lobe, uncoupled (pbrt-v3
+        src/materials/plastic.cpp, uber.cpp), as a blendbsdf of a diffuse and
+        a k-0 conductor whose Fresnel is pbrt's (passes/coated.py
+        pbrt_v3_blend). Mitsuba's own plastic couples the lobes (about 0.45x
+        the diffuse for eta 1.5) and has no total internal reflection.
+        Measured against rs_pbrt (tests/test_pbrt_v3_plastic.py): within
+        1-2x the noise where roughplastic is 11-108x off. None when a part
+        cannot be written (a textured Kd or Ks that is not an image file,
+        which Mitsuba 3 cannot scale; a textured uber eta): the caller then
+        writes a roughplastic of the same diffuse albedo."""
+        from ...passes import coated
+        what = f"material '{m.name}'"
         kd, ks = self.resolve(m.diffuse), self.resolve(m.specular)
-        if not (isinstance(kd, (int, float, RGB)) and isinstance(ks, (int, float, RGB))):
+        kd_max, ks_max = self._peak(kd), self._peak(ks)
+        if kd_max is None or ks_max is None:
             return None
-        if not (isinstance(m.eta, (int, float)) and abs(m.eta - 1.5) < 1e-6) or m.roughness.is_smooth:
-            return None
-        kd_max, ks_max = max(_rgb_of(kd).as_tuple()), max(_rgb_of(ks).as_tuple())
         if ks_max <= 0:
             return self.plugin("bsdf", "diffuse").add(self.value("reflectance", kd))
-        if kd_max + ks_max > 1:
-            # Kd / (1 - w) would exceed 1, which Mitsuba 3 rejects: the
-            # caller writes a roughplastic of the same diffuse albedo instead
+        blend = coated.pbrt_v3_blend(m, max(kd_max, 1e-9), ks_max)
+        if blend is None:
             return None
-        w = ks_max / (kd_max + ks_max)
-        spec = self.plugin("bsdf", "roughconductor").add(self.prop("float", "eta", 1 / 1.5), self.prop("float", "k", 0.0))
-        self.roughness(spec, m.roughness, f"material '{m.name}'")
-        spec.add(self.value("specular_reflectance", _mul(ks, 1 / w)))
-        diffuse = self.plugin("bsdf", "diffuse").add(self.value("reflectance", _mul(kd, 1 / (1 - w))))
-        self.note("approximated", f"material '{m.name}': pbrt-v3 plastic written as a blend of diffuse and "
-                  f"rough conductor (weight {fmt(w)}), its uncoupled sum", "note")
-        return self.plugin("bsdf", "blendbsdf").add(self.prop("float", "weight", w), diffuse, spec)
+        unbounded: list[bool] = []
+        spec_r = self._scaled_reflectance("specular_reflectance", ks, 1.0 if kd_max <= 0 else blend.specular_scale,
+                                          f"{m.name}-Ks", unbounded)
+        diffuse_r = self._scaled_reflectance("reflectance", kd, blend.diffuse_scale, f"{m.name}-Kd", unbounded)
+        if spec_r is None or diffuse_r is None:
+            return None
+        spec = self.plugin("bsdf", "roughconductor")
+        spec.add(self.prop("float", "eta", blend.fresnel_eta), self.prop("float", "k", 0.0))
+        self.roughness(spec, coated.pbrt_v3_alpha(m.roughness), what)
+        spec.add(spec_r)
+        diffuse = self.plugin("bsdf", "diffuse").add(diffuse_r)
+        if unbounded and not self.v3:
+            # 0.6 librender/bsdf.cpp ensureEnergyConservation scales a
+            # reflectance above 1 down; the blend's sum is pbrt's Kd + Ks lobe.
+            for el in (diffuse, spec):
+                el.add(self.prop("boolean", "ensure_energy_conservation", False))
+        if kd_max <= 0:
+            return spec
+        # Not pbrt's: Mitsuba's shadowing is G1(wi) G1(wo) (mitsuba3
+        # include/mitsuba/render/microfacet.h G), pbrt-v3's the height-correlated
+        # 1 / (1 + L(wo) + L(wi)): a rough coat's rim 2-4% darker (measured).
+        self.note("approximated", f"{what}: {m.model} written as a blend of diffuse and "
+                  f"rough conductor (weight {fmt(blend.weight)}, k 0, eta "
+                  f"{fmt(blend.fresnel_eta)}: pbrt-v3's Fresnel), its uncoupled sum (Mitsuba's uncorrelated "
+                  "shadowing)", "note")
+        return self.plugin("bsdf", "blendbsdf").add(self.prop("float", "weight", blend.weight), diffuse, spec)
+
+    def _peak(self, value) -> float | None:
+        """The largest channel of a resolved Kd/Ks (for a texture this writer
+        can scale: 1, times a constant scale); None when it cannot be scaled."""
+        if isinstance(value, (int, float, RGB)):
+            return max(_rgb_of(value).as_tuple())
+        if isinstance(value, T.TextureRef) and not self.v3:
+            return 1.0  # 0.6 scale.cpp scales any texture
+        if isinstance(value, T.TextureRef) and (image := self._scaled_image(value)) is not None:
+            return max(_rgb_of(image[1]).as_tuple())
+        return None
+
+    def _scaled_image(self, ref: T.TextureRef):
+        """(image texture ref, constant factor) of an image or a bakeable
+        constant times an image (Mitsuba 3); None otherwise."""
+        t = self.scene.textures.get(ref.name)
+        if isinstance(t, T.ImageTexture):
+            return ref, 1.0
+        if isinstance(t, T.ScaleTexture) and self._bakeable(t):
+            return self.resolve(t.tex), t.scale
+        return None
+
+    def _scaled_reflectance(self, name: str, value, factor: float, hint: str, unbounded: list) -> El | None:
+        """`value` (a resolved constant or image texture) times `factor` as
+        the property `name`, nested. Mitsuba 3 takes a float as an unbounded
+        uniform spectrum but rejects an <rgb> reflectance above 1
+        (mitsuba3 src/spectra/srgb.cpp): such a colour goes through an srgb
+        spectrum with `unbounded`. An image is baked scaled (Mitsuba 3 has
+        no scale texture) or wrapped in 0.6's scale texture. Appends to
+        `unbounded` when a value can exceed 1."""
+        if isinstance(value, (int, float, RGB)):
+            v = _mul(value, factor)
+            peak = max(_rgb_of(v).as_tuple())
+            if peak > 1 + 1e-6:
+                unbounded.append(True)
+            elif isinstance(v, RGB):  # the peak channel is 1 up to rounding
+                v = RGB(*(min(c, 1.0) for c in v.as_tuple()))
+            else:
+                v = min(v, 1.0)
+            if isinstance(v, RGB) and v.r == v.g == v.b:
+                v = v.r  # a float is an unbounded uniform spectrum (mitsuba3 core/properties.cpp)
+            if peak <= 1 + 1e-6 or isinstance(v, (int, float)) or not self.v3:
+                return self.value(name, v)
+            return El("spectrum", {"type": "srgb", "name": self.name(name)},
+                      [El("rgb", {"name": "color", "value": fmt_list(v.as_tuple(), ", ")}),
+                       self.prop("boolean", "unbounded", True)])
+        unbounded.append(True)
+        if self.v3:
+            image, own = self._scaled_image(value) or (value, 1.0)
+            scaled = T.ScaleTexture(hint, "spectrum", tex=image, scale=_mul(own, factor))
+            if not self._bakeable(scaled):
+                return None
+            el = self.baked_scale(scaled)
+            el.attrs = {"type": el.attrs["type"], "name": self.name(name)}
+            return el
+        el = self.plugin("texture", "scale").add(self.prop("float", "scale", factor),
+                                                 El("ref", {"id": self.uid("texture", value.name)}))
+        el.attrs["name"] = self.name(name)
+        return el
 
     def ior(self, name: str, eta, what: str) -> El:
         eta = self.resolve(eta)
@@ -717,8 +807,9 @@ class _Writer:
                 # (src/pbrt/materials.h ConductorMaterial), written as that IOR.
                 self.note("approximated", f"{what}: pbrt-v4's reflectance is written as the complex IOR that has it "
                           "at normal incidence (eta 1, k = 2 sqrt(r) / sqrt(1 - r))", "note")
+                from ...assets.spectra import conductor_k_for_reflectance
                 el.add(self.value("eta", 1.0 if isinstance(r, (int, float)) else RGB(1, 1, 1)),
-                       self.value("k", _reflectance_k(r)))
+                       self.value("k", conductor_k_for_reflectance(r)))
                 return
             self.note("approximated", f"{what}: a textured reflectance is written as a mirror tinted by it")
             el.add(self.prop("string", "material", "none"), self.value("specular_reflectance", r))
@@ -976,25 +1067,50 @@ class _Writer:
                   f"Mitsuba's {kind.__name__.lower()} (the same surface, its corners folded into to_world)", "note")
         return _as_primitive(s, kind, *found)
 
-    def turned_triangles(self, s: S.Shape, m: np.ndarray):
+    def turned_triangles(self, s: S.Shape, m: np.ndarray) -> tuple[np.ndarray | None, bool]:
         """The triangles whose winding must turn in the file so that Mitsuba's
         face normal (the world-space cross product, mesh.cpp, which also picks
         the medium: interaction.h target_medium) is the canonical one: for a
         mesh without normals, pbrt's, turned by a handedness-swapping
         transform and by reverse_orientation (pbrt-v4 shapes.h Triangle);
         with normals, the side they face (pbrt turns the face normal toward
-        them), which matters to Mitsuba only for media: all triangles turn
-        when most face away from their normals, as the reader decides (a
-        mesh read from Mitsuba is written back as it was). None: none turn."""
+        the interpolated normal), triangle by triangle, which matters to
+        Mitsuba 3 only for media. Returns the turned triangles (a bool per
+        triangle, or None: none) and whether the media swap sides instead:
+        when every triangle faces away (a mirrored mesh, or the part the
+        reader split off: read.py split_by_winding), the file is written as
+        it is, with interior and exterior exchanged.
+
+        A turned triangle with vertex normals shades as before in Mitsuba 3
+        (mitsuba3 v3.9.1 src/render/mesh.cpp compute_surface_interaction: the
+        shading frame is the interpolated vertex normal, and with uvs dp_du
+        and dp_dv solve the same system in either corner order; without uvs
+        dp_du is an edge, p1 - p0, so only the tangent of an anisotropic
+        bsdf's frame changes), and it emits as before: its area emitter
+        takes the side of the shading normal (src/emitters/area.cpp eval:
+        cos_theta(si.wi) in the shading frame; sample_direction and
+        pdf_direction: ds.n, the interpolated vertex normal of mesh.cpp
+        sample_position), which is pbrt's side too. Mitsuba 0.6 turns the
+        geometric normal toward the interpolated one itself (0.6
+        include/mitsuba/render/skdtree.h fillIntersectionRecord, "Ensure that
+        the geometric & shading normals face the same direction"), as pbrt
+        does: there nothing turns."""
         mesh = s.mesh
         if mesh.normals is None:
-            return np.ones(len(mesh.indices), bool) if s.reverse_orientation ^ (_det3(m) < 0) else None
-        if s.media is None:
-            return None
-        from ...assets.normals import winding_disagrees
+            return (np.ones(len(mesh.indices), bool) if s.reverse_orientation ^ (_det3(m) < 0) else None), False
+        if s.media is None or not self.v3:
+            return None, False
+        from ...assets.normals import winding_sides
         normals = -mesh.normals if s.reverse_orientation else mesh.normals
-        away = int(winding_disagrees(mesh.positions, mesh.indices, normals, m).sum())
-        return np.ones(len(mesh.indices), bool) if 2 * away > len(mesh.indices) else None
+        away, mixed = winding_sides(mesh.positions, mesh.indices, normals, m)
+        if mixed.any():
+            what = f"shape '{s.name}'" if s.name else "a mesh"
+            self.note("approximated", f"{what}: {int(mixed.sum())} of {len(mixed)} triangles have vertex normals "
+                      "on both sides of the face, so pbrt's medium side changes inside them; Mitsuba takes one "
+                      "side per triangle: the side of the normals' sum is used")
+        if away.all():
+            return None, True
+        return (away if away.any() else None), False
 
     def reads_uv(self, s: S.Shape) -> bool:
         """Whether the shape's look depends on its uvs: a texture in its
@@ -1045,7 +1161,7 @@ class _Writer:
             # The file's winding and normals are turned instead
             # (turned_triangles), and reverse_orientation negates given vertex
             # normals, as pbrt-v4 does (mesh.cpp) and flip_normals does.
-            turned = self.turned_triangles(s, m)
+            turned, swap_media = self.turned_triangles(s, m)
             negate = flip and s.mesh.normals is not None
             el = self.plugin("shape", "ply").add(
                 self.prop("string", "filename", self.mesh_file(s.mesh, turned=turned, negate_normals=negate)))
@@ -1239,12 +1355,7 @@ class _Writer:
                 if light.radius:
                     self.note("approximated", "Mitsuba point lights have no radius")
             else:
-                el = self.plugin("emitter", "spot")
-                el.add(self.prop("float", "cutoff_angle", light.cone_angle),
-                       self.prop("float", "beam_width", max(light.cone_angle - light.cone_delta, 0.0)))
-                if light.falloff != "linear":
-                    self.note("approximated", f"spot falloff: the {light.falloff} profile is written as Mitsuba's "
-                              "linear one", "note")
+                el = self.spot(light)
             return el.add(self.emission("intensity", light.intensity, scale),
                           self.transform("to_world", m))
         if isinstance(light, L.DistantLight):
@@ -1298,6 +1409,30 @@ class _Writer:
         kind = light.type if isinstance(light, L.UnknownLight) else type(light).__name__
         self.note("dropped", f"light '{kind}' has no {self.version} emitter; not written")
         return None
+
+    def spot(self, light: L.SpotLight) -> El:
+        """Mitsuba's spot (linear ramp in the angle) for any profile, exactly:
+        a foreign profile as a radial `texture` with the ramp switched off
+        (beam_width = cutoff_angle), passes/spot_profile.py."""
+        from ...assets.images import write_image
+        from ...passes import spot_profile
+        el = self.plugin("emitter", "spot").add(self.prop("float", "cutoff_angle", light.cone_angle))
+        if light.falloff == "linear" or light.cone_delta <= 0:  # Mitsuba's own ramp, or a hard edge
+            return el.add(self.prop("float", "beam_width", max(light.cone_angle - light.cone_delta, 0.0)))
+        size = spot_profile.texture_size(light.falloff, light.cone_angle, light.cone_delta)
+        rel = self.out.unique(f"textures/{light.name or 'spot'}-{light.falloff}-profile.exr")
+        write_image(self.out.path(rel), spot_profile.mitsuba_texture(light.falloff, light.cone_angle,
+                                                                     light.cone_delta, size))
+        self.note("asset", f"spot falloff: the {light.falloff} profile baked into {rel} ({size}x{size}, "
+                  "Mitsuba's linear ramp switched off)", "note")
+        # bitmap.cpp (both versions): EXR is read linear; clamp keeps the
+        # lookup at the image edge (the cone's edge) from wrapping around
+        bitmap = self.plugin("texture", "bitmap").add(self.prop("string", "filename", rel),
+                                                      self.prop("string", "wrap_mode", "clamp"))
+        if not self.v3:
+            bitmap.add(self.prop("string", "filter_type", "bilinear"))  # 0.6 defaults to EWA
+        bitmap.attrs["name"] = "texture"
+        return el.add(self.prop("float", "beam_width", light.cone_angle), bitmap)
 
     def goniometric_as_point(self, light: L.GoniometricLight) -> L.PointLight | None:
         """Mitsuba has no goniometric emitter (mitsuba3 src/emitters/, 0.6
@@ -1436,6 +1571,7 @@ class _Writer:
         Frames: the 0.6 sky's up is +y of toWorld (sky.cpp); ``sunDirection``
         is in emitter space for sun and sky, in world space for sunsky
         (sunsky.cpp passes trafo.inverse() of it to its sky)."""
+        from .sky import SKY06_TO_CANONICAL, SUN06_TO_CANONICAL
         first = sun or sky
         el = self.plugin("emitter", "sunsky" if sun and sky else ("sun" if sun else "sky"))
         up = np.asarray(first.up, dtype=np.float64)
@@ -1480,6 +1616,7 @@ class _Writer:
     def envmap(self, light: L.EnvironmentLight) -> str:
         from ...assets import envmap as EM
         from ...assets.images import write_image
+        from .envsum import canonical_equirect
         if light.filename is None and light.image is not None:  # a baked sky (passes/sky.py), canonical equirect
             conv = np.asarray(light.image, dtype=np.float32)
             if light.mapping != "equirect":
@@ -1530,29 +1667,37 @@ class _Writer:
         if sa is None or ss is None:
             self.note("approximated", f"{what}: spectral coefficients written as 1")
             sa, ss = sa or RGB(1, 1, 1), ss or RGB(1, 1, 1)
-        if self.v3:
-            # mitsuba3 src/media/homogeneous.cpp: sigma_t and albedo.
-            st = RGB(sa.r + ss.r, sa.g + ss.g, sa.b + ss.b)
-            alb = RGB(*(s / t if t > 0 else 0.0 for s, t in zip(ss.as_tuple(), st.as_tuple())))
-            scale = m.scale
-            # An <rgb> is read as a bounded reflectance (values in [0, 1]) by
-            # Mitsuba 3's homogeneous medium; a <float> is not. A grey sigma_t
-            # is written as a float, a coloured one above 1 as rgb / max with
-            # the max moved into `scale`.
-            if st.r == st.g == st.b:
-                sigma_t = st.r
-            elif max(st.as_tuple()) > 1.0:
-                peak = max(st.as_tuple())
-                sigma_t, scale = st.scaled(1.0 / peak), scale * peak
-                self.note("approximated", f"{what}: sigma_t {st.as_tuple()} written as rgb / max with the max "
-                          f"({fmt(peak)}) in scale (Mitsuba 3 bounds <rgb> to [0, 1] there)", "note")
-            else:
-                sigma_t = st
-            el.add(self.value("albedo", alb.r if alb.r == alb.g == alb.b else alb), self.value("sigma_t", sigma_t))
+        # mitsuba3 src/media/homogeneous.cpp: sigma_t and albedo; 0.6 takes
+        # them too (src/medium/materials.h lookupMaterial: sigmaA & sigmaS
+        # *or* sigmaT & albedo), and Mitsuba 3 loads such a 0.6 file.
+        st = RGB(sa.r + ss.r, sa.g + ss.g, sa.b + ss.b)
+        alb = RGB(*(s / t if t > 0 else 0.0 for s, t in zip(ss.as_tuple(), st.as_tuple())))
+        scale = m.scale
+        if 0.0 in st.as_tuple() and max(st.as_tuple()) > 0:
+            # A channel of zero extinction beside others makes Mitsuba 3's
+            # volpath return NaN (a distance sampled in that channel is
+            # infinite; its transmittance exp(-0 * inf); mitsuba3
+            # src/render/medium.cpp sample_interaction): measured on a
+            # LuxRender clear glass volume absorbing (0, 0.71, 0.76), 29% NaN
+            # pixels. A millionth of the largest channel is not visible.
+            tiny = 1e-6 * max(st.as_tuple())
+            st = RGB(*(t if t > 0 else tiny for t in st.as_tuple()))
+            self.note("approximated", f"{what}: a zero channel of sigma_t written as {tiny:.3g} "
+                      "(Mitsuba 3's volpath gives NaN for a zero channel)", "note")
+        # An <rgb> is read as a bounded reflectance (values in [0, 1]) by
+        # Mitsuba 3's homogeneous medium; a <float> is not. A grey sigma_t
+        # is written as a float, a coloured one above 1 as rgb / max with
+        # the max moved into `scale`.
+        if st.r == st.g == st.b:
+            sigma_t = st.r
+        elif max(st.as_tuple()) > 1.0:
+            peak = max(st.as_tuple())
+            sigma_t, scale = st.scaled(1.0 / peak), scale * peak
+            self.note("approximated", f"{what}: sigma_t {st.as_tuple()} written as rgb / max with the max "
+                      f"({fmt(peak)}) in scale (Mitsuba 3 bounds <rgb> to [0, 1] there)", "note")
         else:
-            # mitsuba 0.6 src/medium/homogeneous.cpp: sigmaA and sigmaS.
-            el.add(self.value("sigma_a", sa), self.value("sigma_s", ss))
-            scale = m.scale
+            sigma_t = st
+        el.add(self.value("albedo", alb.r if alb.r == alb.g == alb.b else alb), self.value("sigma_t", sigma_t))
         if scale != 1.0:
             el.add(self.prop("float", "scale", scale))
         self.phase(el, m)
@@ -1680,8 +1825,16 @@ class _Writer:
             el = self.plugin("sensor", "thinlens" if c.lens_radius > 0 else "perspective")
             el.add(self.prop("float", "fov", c.fov), self.prop("string", "fov_axis", c.fov_axis))
             if c.lens_radius > 0:
+                focus = c.focus_distance
+                if focus > _FOCUS_AT_INFINITY:
+                    # mitsuba3 src/sensors/thinlens.cpp squares the focus point in
+                    # float: beyond ~1e19 every ray is NaN and the image black
+                    # (LuxRender's default focaldistance is 1e30).
+                    self.note("approximated", f"focus distance {focus:.3g} written as {_FOCUS_AT_INFINITY:.0e} "
+                              "(Mitsuba's thin lens overflows beyond about 1e19)", "note")
+                    focus = _FOCUS_AT_INFINITY
                 el.add(self.prop("float", "aperture_radius", c.lens_radius),
-                       self.prop("float", "focus_distance", c.focus_distance))
+                       self.prop("float", "focus_distance", focus))
             elif c.focus_distance != 1e6:
                 # Mitsuba's projective cameras read focus_distance even without a lens (mitsuba3 sensor.h).
                 el.add(self.prop("float", "focus_distance", c.focus_distance))
@@ -1692,7 +1845,17 @@ class _Writer:
             # shorter axis: scale the frame by the aspect for a landscape film.
             aspect = film.width / film.height
             s = max(aspect, 1.0)
-            to_world = to_world @ np.diag([s, s, 1.0, 1.0])
+            if c.screen_window is not None:
+                # pbrt's window [x0 x1 y0 y1] (canonical frame) is the film's
+                # footprint: a scale and a shift of the frame, which Mitsuba's
+                # orthographic to_world expresses exactly (y spans 1/aspect of x).
+                x0, x1, y0, y1 = c.screen_window
+                shift = np.eye(4)
+                shift[:2, 3] = (x0 + x1) / 2, (y0 + y1) / 2
+                scale = np.diag([(x1 - x0) / 2, (y1 - y0) / 2 * aspect, 1.0, 1.0])
+                to_world = np.asarray(c.transform, dtype=np.float64) @ shift @ scale @ CAMERA_MIRROR
+            else:
+                to_world = to_world @ np.diag([s, s, 1.0, 1.0])
             if c.lens_radius > 0:
                 self.note("dropped", "orthographic depth of field is not written")
         elif c.projection == "spherical" and not self.v3:
@@ -1705,7 +1868,7 @@ class _Writer:
         if ppo is not None and self.v3 and c.projection == "perspective":
             el.add(self.prop("float", "principal_point_offset_x", ppo[0]),
                    self.prop("float", "principal_point_offset_y", ppo[1]))
-        if c.screen_window is not None:
+        if c.screen_window is not None and c.projection != "orthographic":
             self.note("dropped", "a screen window is not written (Mitsuba sensors have none)")
         if c.frame_aspect_ratio is not None:
             self.note("dropped", "a frame aspect ratio is not written")
@@ -2052,33 +2215,6 @@ def _mul_values(a, b):
     return a
 
 
-def _reflectance_k(r):
-    def one(x):
-        x = min(max(float(x), 0.0), 0.9999)
-        return 2 * math.sqrt(x) / math.sqrt(1 - x)
-    if isinstance(r, (int, float)):
-        return one(r)
-    return RGB(one(r.r), one(r.g), one(r.b))
-
-
-def _coated_conductor_k(eta: RGB, k: RGB, coat: float, crossing: float) -> RGB:
-    """Per channel, the k that gives a conductor of index `eta` in air the
-    normal-incidence reflectance of the same conductor under a smooth coat of
-    index `coat` (the adding equation of two smooth interfaces: R = r + (1 -
-    r)^2 R_m A^2 / (1 - r R_m A^2), r the coat's Fresnel, R_m the metal's
-    against index `coat`, A = `crossing` the transmittance of one crossing of
-    the layer). When even k = 0 is too bright for that eta (k^2 < 0), k = 0
-    is written, the closest that eta gets."""
-    from ...assets.spectra import normal_reflectance
-    n, kk = np.array(eta.as_tuple()), np.array(k.as_tuple())
-    r = ((coat - 1) / (coat + 1)) ** 2
-    r_m = normal_reflectance(n / coat, kk / coat)
-    a2 = crossing * crossing
-    total = r + (1 - r) ** 2 * r_m * a2 / (1 - r * r_m * a2)
-    k2 = (total * (n + 1) ** 2 - (n - 1) ** 2) / (1 - total)
-    return RGB(*(float(x) for x in np.sqrt(np.maximum(k2, 0.0))))
-
-
 def _file_stem(name: str) -> str:
     """`name` as a file name: letters, digits, '-', '_' and '.' kept."""
     return "".join(c if c.isalnum() or c in "-_." else "_" for c in name).strip(".") or "medium"
@@ -2191,6 +2327,7 @@ def _one_environment(scene: Scene, diagnostics: Diagnostics, version: str) -> Sc
         out = copy.copy(scene)
         out.lights = lights
         return out
+    from .envsum import sum_environments, summable  # several environments only (start-up time)
     constants = [x for x in envs if isinstance(x, L.EnvironmentLight) and not x.filename and x.image is None
                  and x.illuminance is None and x.power is None and isinstance(x.radiance, (int, float, RGB))]
     if len(constants) > 1:  # radiances add exactly

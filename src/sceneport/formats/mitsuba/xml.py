@@ -163,7 +163,8 @@ def load(path: str, defines: dict[str, str] | None = None) -> Document:
                                  "the command line)", el.loc)
             el.attrs[k] = v.replace("\\$", "$")
 
-    def expand(file_path: str, display: str, chain: list[str], inc_loc: SourceLoc | None) -> tuple[list, tuple]:
+    def expand(file_path: str, display: str, chain: list[str], inc_loc: SourceLoc | None,
+               outer: tuple[str, ...] = ()) -> tuple[list, tuple]:
         real = os.path.realpath(file_path)
         if real in chain:
             names = [os.path.basename(c) for c in chain[chain.index(real):]] + [os.path.basename(real)]
@@ -195,11 +196,15 @@ def load(path: str, defines: dict[str, str] | None = None) -> Document:
             if el.tag == "include":
                 _need(el, "filename")
                 fn = el.attrs["filename"]
-                full = _find(fn, [here] + search)
+                # mitsuba3 src/core/parser.cpp TagType::Include: the including
+                # file's folder is prepended to the resolver, which still has the
+                # folders of the files around it (mitsuba-data's participating_media
+                # tests include "include/preamble.xml" from include/test-scene-base.xml)
+                full = _find(fn, [here, *outer] + search)
                 if full is None:
                     raise SceneError(f"<include>: file not found: '{fn}'", el.loc)
                 disp = os.path.join(os.path.dirname(display), fn) if not os.path.isabs(fn) else fn
-                included, _ = expand(full, os.path.normpath(disp), chain + [real], el.loc)
+                included, _ = expand(full, os.path.normpath(disp), chain + [real], el.loc, (here, *outer))
                 return included  # type: ignore[return-value]
             kids = []
             for c in el.children:

@@ -5,8 +5,6 @@ from __future__ import annotations
 import re
 
 from .. import Format, register
-from . import read as _read
-from . import write as _write
 
 _V4_HINT = re.compile(r'^\s*(ColorSpace|Option|Attribute|Import)\b|"(point3|normal3|vector3)\s|'
                       r'"(diffuse|coateddiffuse|conductor|dielectric)"|Film\s+"rgb"', re.M)
@@ -24,14 +22,18 @@ STATUS = {
 }
 
 
+# The reader and the writer are imported on first use: a conversion from pbrt
+# needs only the one, to pbrt only the other (start-up time).
 def _reader(version):
     def read(path, diagnostics, version_override=None):
+        from . import read as _read
         return _read.read(path, version_override or version, diagnostics)
     return read
 
 
 def _writer(version):
     def write(scene, out, diagnostics, main_name):
+        from . import write as _write
         return _write.write(scene, out, version, diagnostics, main_name)
     return write
 
@@ -45,4 +47,5 @@ register(Format("pbrt-v4", (".pbrt", ".pbrt.gz"), "pbrt-v4 scene (Include, Impor
 
 def read_detect(path, diagnostics):
     """pbrt of either version, the version decided from the whole content."""
+    from . import read as _read
     return _read.read(path, None, diagnostics)

@@ -15,7 +15,6 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from ...assets import curves as curves_io
 from ...diagnostics import Diagnostics, SceneError
 from ...scene import camera as cam
 from ...scene import lights as L
@@ -36,7 +35,7 @@ V4_MATERIALS = {"diffuse", "coateddiffuse", "coatedconductor", "conductor", "die
 V3_MATERIALS = {"matte", "plastic", "metal", "glass", "mirror", "uber", "substrate", "translucent",
                 "disney", "fourier", "kdsubsurface"}
 V4_NAMES = {"Film": {"rgb", "gbuffer", "spectral"}, "Sampler": {"zsobol", "paddedsobol", "pmj02bn", "independent"},
-            "Integrator": {"simplepath", "lightpath", "randomwalk", "simplevolpath", "ambientocclusion"},
+            "Integrator": {"simplepath", "lightpath", "randomwalk", "simplevolpath"},
             "Shape": {"bilinearmesh"}}
 V3_NAMES = {"Film": {"image"}, "Sampler": {"lowdiscrepancy", "02sequence", "random", "maxmindist"},
             "Integrator": {"directlighting", "whitted"},
@@ -141,6 +140,7 @@ class _Reader(DirectiveReader):
         self.spd_cache: dict[str, SampledSpectrum] = {}
         self._curve_run: dict | None = None  # the curves being gathered into one Curves (_curve)
         self.realistic_loc = None  # where a realistic Camera was, for its thin-lens equivalent (_finish)
+        self.integrator_loc = None  # where the Integrator was, for the media warning (_finish)
 
     def _version_defaults(self):
         """What each version renders with when a directive is absent
@@ -266,7 +266,13 @@ class _Reader(DirectiveReader):
             v = v.scaled(s) if isinstance(v, RGB) else v
         return v
 
-    def roughness(self, ps: ParamSet, default_r: float, remap_default=True) -> M.Roughness:
+    def roughness(self, ps: ParamSet, default_r: float, remap_default=True, zero_is_smooth=False) -> M.Roughness:
+        """The material's microfacet roughness as alphas. pbrt-v3 remaps an
+        exact 0 to alpha 0.0474 (microfacet.h RoughnessToAlpha clamps to
+        1e-3 first) except where the material tests for 0 before remapping
+        and then goes specular (`zero_is_smooth`: glass.cpp, subsurface.cpp,
+        kdsubsurface.cpp); metal, plastic, uber, substrate and translucent stay
+        microfacet. pbrt-v4's sqrt remap keeps 0 smooth."""
         r = self.value(ps, "roughness", None, "float")
         u = self.value(ps, "uroughness", None, "float")
         v = self.value(ps, "vroughness", None, "float")
@@ -280,8 +286,9 @@ class _Reader(DirectiveReader):
         f = v4_roughness_to_alpha if self.v4 else v3_roughness_to_alpha
         if isinstance(u, T.TextureRef) or isinstance(v, T.TextureRef):
             return M.Roughness(u, v, remap=self.version)
-        # v3 treats exactly 0 as specular before remapping (glass, uber).
-        return M.Roughness(0.0 if u == 0 else f(u), 0.0 if v == 0 else f(v))
+        if self.v4 or (zero_is_smooth and u == 0 and v == 0):
+            return M.Roughness(0.0 if u == 0 else f(u), 0.0 if v == 0 else f(v))
+        return M.Roughness(f(u), f(v))
 
     # -------------------------------------------------------------- materials
 
@@ -339,7 +346,7 @@ class _Reader(DirectiveReader):
                                 roughness=self.roughness(ps, 0.0) if mtype == "dielectric" else M.Roughness(),
                                 thin=mtype == "thindielectric")
         if mtype == "glass":
-            return M.Dielectric(**base, eta=self._eta(ps, 1.5), roughness=self.roughness(ps, 0.0),
+            return M.Dielectric(**base, eta=self._eta(ps, 1.5), roughness=self.roughness(ps, 0.0, zero_is_smooth=True),
                                 reflectance=v(ps, "Kr", 1.0), transmittance=v(ps, "Kt", 1.0))
         if mtype == "diffusetransmission":
             return M.DiffuseTransmission(**base, reflectance=v(ps, "reflectance", 0.25),
@@ -405,7 +412,7 @@ class _Reader(DirectiveReader):
             return M.Subsurface(**base, eta=self._eta(ps, 1.33), sigma_a=v(ps, "sigma_a", None),
                                 sigma_s=v(ps, "sigma_s", None), reflectance=refl, mfp=mfp,
                                 preset=ps.string("name"), scale=v(ps, "scale", 1.0, "float"),
-                                g=v(ps, "g", 0.0, "float"), roughness=self.roughness(ps, 0.0))
+                                g=v(ps, "g", 0.0, "float"), roughness=self.roughness(ps, 0.0, zero_is_smooth=True))
         return self._unknown(mtype, ps, base, d)
 
     def _hair(self, ps: ParamSet, base: dict, d: Directive) -> M.Hair:
@@ -606,6 +613,14 @@ class _Reader(DirectiveReader):
                     self.warn("missing-file", f"environment map not found: '{fn}'", d.loc)
                 else:
                     self.scene.source_files.append(full)
+                    if self.v4:
+                        # pbrt-v4 lights.cpp: ErrorExit on a map that is not square
+                        # (every writer would otherwise fail converting it)
+                        from ...assets.images import image_size
+                        size = image_size(full)
+                        if size is not None and size[0] != size[1]:
+                            raise SceneError(f"infinite light: '{fn}': image resolution {size} is non-square; "
+                                             "pbrt-v4 needs an equal-area (square) environment map", d.loc)
             portal = ps.vectors("portal", ("point3",), 3) if self.v4 else None
             illum = ps.float("illuminance") if self.v4 else None
             light = L.EnvironmentLight(transform=m, radiance=self._tint(e, sc_factor), scale=sc * s,
@@ -787,6 +802,7 @@ class _Reader(DirectiveReader):
         it. Consecutive curves with the same attributes (a hair file: thousands
         of them) are gathered into one Curves with `curve_offsets`; their arrays
         are joined once, in _flush_curves."""
+        from ...assets import curves as curves_io  # scenes with curves only (start-up time)
         pts = ps.vectors("P", ("point3", "point"), 3)
         if pts is None:
             raise SceneError("curve: needs \"point3 P\"", d.loc)
@@ -838,6 +854,7 @@ class _Reader(DirectiveReader):
         self._curve_run = None
         if run is None or len(run["points"]) == 1:
             return
+        from ...assets import curves as curves_io
         c = run["shape"]
         counts = np.fromiter((len(p) for p in run["points"]), dtype=np.int64, count=len(run["points"]))
         c.points = np.concatenate(run["points"])
@@ -1025,6 +1042,17 @@ class _Reader(DirectiveReader):
         ps = d.params
         kind = d.args[0]
         i = cam.Integrator(kind=kind, max_depth=ps.int("maxdepth", 5))
+        # The integrators each version creates (pbrt-v3 core/api.cpp
+        # MakeIntegrator, pbrt-v4 cpu/integrators.cpp Integrator::Create).
+        known = ({"path", "volpath", "bdpt", "mlt", "sppm", "ambientocclusion", "simplepath", "lightpath",
+                  "simplevolpath", "randomwalk", "function"} if self.v4 else
+                 {"path", "volpath", "bdpt", "mlt", "sppm", "ambientocclusion", "whitted", "directlighting"})
+        if kind not in known:
+            self.warn("unknown-type", f"integrator '{kind}' is not one of {self.version}'s; kept by name "
+                      "(writers choose their path tracer)", d.loc)
+        if kind == "ambientocclusion":
+            i.kind = "ao"  # the canonical name (scene/camera.py Integrator)
+        self.integrator_loc = d.loc
         if kind == "directlighting":
             i.kind = "direct"
             strat = ps.string("strategy")
@@ -1107,6 +1135,13 @@ class _Reader(DirectiveReader):
             self._realistic_as_thin_lens()
         self._flush_curves()
         opts = self.scene.options
+        if self.scene.media and opts.integrator.kind not in ("volpath", "simplevolpath", "bdpt", "mlt"):
+            # pbrt renders no media with the other integrators and says so
+            # (pbrt-v3 core/api.cpp, pbrt-v4 cpu/render.cpp); targets that
+            # always trace media (LuxCore, Mitsuba's volpath) will show them.
+            self.warn("deprecated", f"the scene has media but pbrt's '{opts.integrator.kind}' integrator ignores "
+                      "them; they are kept, and targets that render media will show them",
+                      self.integrator_loc)
         if self.v4:
             c = opts.camera
             opts.film.exposure *= (c.shutter_close - c.shutter_open)

@@ -15,7 +15,6 @@ import os
 
 import numpy as np
 
-from ...assets import curves as curves_io
 from ...diagnostics import Diagnostics, SceneError
 from ...output import Output
 from ...scene import lights as L
@@ -28,7 +27,7 @@ from ...scene.scene import Scene
 from ...scene.spectra import (RGB, Blackbody, NamedSpectrum, SampledSpectrum, blackbody_peak_over_luminance,
                                sampled_luminance)
 from ..asset_copy import copy_asset
-from .spectra_data import GLASS_ETA, METAL_RGB
+from .spectra_data import GLASS_ETA, METAL_RGB, NAMED_SPECTRA
 from .transforms import is_identity, to_pbrt_matrix
 
 INLINE_LIMIT = 4096  # vertices; larger meshes are written as binary PLY
@@ -89,12 +88,19 @@ class _Writer:
         """`"type name" [values]` for a value, and a scale factor the caller
         must apply (blackbody normalisation differences)."""
         if isinstance(value, T.TextureRef):
+            if kind == "float":  # a colour texture used as a float has a float twin (float_twins)
+                return f'"texture {name}" "{getattr(self, "floats", {}).get(value.name, value.name)}"', 1.0
             return f'"texture {name}" "{value.name}"', 1.0
         if isinstance(value, (int, float)):
             if kind == "float":
                 return f'"float {name}" [ {fmt(value)} ]', 1.0
             return f'"rgb {name}" [ {fmt(value)} {fmt(value)} {fmt(value)} ]', 1.0
         if isinstance(value, RGB):
+            if kind == "float":  # pbrt refuses an rgb where it takes a float (a float twin's values)
+                if not value.r == value.g == value.b:
+                    self.note("approximated", f"'{name}': colour {value.as_tuple()} written as its luminance "
+                              "where pbrt takes a float")
+                return f'"float {name}" [ {fmt(value.luminance())} ]', 1.0
             return f'"rgb {name}" [ {fmt_list(value.as_tuple())} ]', 1.0
         if isinstance(value, Blackbody):
             return self._blackbody(name, value, light)
@@ -103,16 +109,28 @@ class _Writer:
             factor = 1.0 / max(sampled_luminance(value), 1e-12) if light and not self.v4 else 1.0
             if value.source_file:
                 return f'"spectrum {name}" "{self.spd_file(value)}"', factor
+            if self.out.renderer == "rs_pbrt":
+                # rs_pbrt's parser drops an inline spectrum and every parameter
+                # after it without a word (tests/renderers.py): RGB instead
+                from ...assets.spectra import spectrum_to_rgb
+                kind = "emission" if light else ("ior" if name in ("eta", "k") else "reflectance")
+                rgb = spectrum_to_rgb(value.wavelengths, value.values, kind)
+                self.note("approximated", f"rs_pbrt reads no inline spectrum: '{name}' written as RGB "
+                          f"{tuple(round(c, 4) for c in rgb)}")
+                return f'"rgb {name}" [ {fmt_list(rgb)} ]', factor
             pairs = [x for pair in zip(value.wavelengths, value.values) for x in pair]
             return f'"spectrum {name}" [ {fmt_list(pairs)} ]', factor
         if isinstance(value, NamedSpectrum):
-            if self.v4:
+            # pbrt-v4 fails on a name it does not have (src/pbrt/util/spectrum.cpp),
+            # e.g. Mitsuba's conductor presets beyond pbrt's seven metals
+            if self.v4 and value.name in NAMED_SPECTRA:
                 return f'"spectrum {name}" "{value.name}"', 1.0
+            version = "pbrt-v4" if self.v4 else "pbrt-v3"
             rgb = named_to_rgb(value.name)
             if rgb is None:
-                self.note("dropped", f"named spectrum '{value.name}' has no pbrt-v3 equivalent; written as 1")
+                self.note("dropped", f"named spectrum '{value.name}' has no {version} equivalent; written as 1")
                 return f'"rgb {name}" [ 1 1 1 ]', 1.0
-            self.note("approximated", f"pbrt-v3 has no named spectra: '{value.name}' written as RGB {rgb}")
+            self.note("approximated", f"{version} does not have the named spectrum '{value.name}': written as RGB {rgb}")
             return f'"rgb {name}" [ {fmt_list(rgb)} ]', 1.0
         raise SceneError(f"cannot write a value of type {type(value).__name__} for '{name}'")
 
@@ -318,6 +336,10 @@ class _Writer:
             return ("interface" if v4 else "none"), ps
         if isinstance(m, M.Principled):
             if not v4:
+                closer = self._principled_as_v3(m)
+                if closer is not None:
+                    return self.material(closer, refs)
+                self._note_v3_disney(m)
                 return "disney", ps + self._principled_v3(m)
             self.note("approximated", f"material '{m.name}': pbrt-v4 has no principled BSDF; written as "
                       + ("conductor" if _num(m.metallic) >= 0.5 else "coateddiffuse"))
@@ -377,6 +399,66 @@ class _Writer:
             return self.spectrum(name, eta, kind="float")[0]
         return self.spectrum(name, eta)[0]
 
+    def _principled_as_v3(self, m: M.Principled) -> M.Material | None:
+        """A glTF or Burley principled material as the pbrt-v3 material
+        nearest its BRDF, or None to keep disney (always for a pbrt-v3
+        scene's own disney). pbrt-v3's disney is Burley's diffuse and
+        retro-reflection with its specular lobe multiplied by the base colour
+        (materials/disney.cpp MicrofacetReflection(c, ...)): measured
+        directional albedo against glTF's 0.73-1.01x for base (0.5, 0.3, 0.2)
+        and roughness 0.5, 0.3-0.6x for base 0.05; against Burley's (Mitsuba
+        3 principled) 0.17-1.0x; metals come out times their colour once
+        more. uber (materials/uber.cpp: Lambert Kd plus GGX with
+        FresnelDielectric(1, eta) and pbrt's height-correlated G) with Kd =
+        base colour and Ks = 1: 1.04-1.10x of glTF's in every channel
+        (Lambert without glTF's 1 - F weight), 0.85-1.08x of Burley's (no
+        retro-reflection); metal with the base colour as its normal
+        reflectance matches the Schlick metal at normal incidence
+        (tests/test_principled_agreement.py). Needs a constant roughness
+        (alpha = r^2 has no pbrt-v3 remap) and none of Burley's extras."""
+        if self.scene.source_format.startswith("pbrt"):
+            return None
+        if not isinstance(m.roughness, (int, float)) or not isinstance(m.metallic, (int, float)):
+            return None
+        extras = (m.specular_tint, m.anisotropic, m.sheen, m.clearcoat, m.spec_trans, m.diff_trans, m.flatness)
+        if m.thin or not all(_is_zero(x) for x in extras) or m.specular != 0.5:
+            return None
+        alpha = max(1e-3, float(m.roughness) ** 2)
+        source = "glTF" if m.model == "gltf" else "principled"
+        common = dict(name=m.name, bump=m.bump, one_sided=m.one_sided)  # normal_map: dropped, noted already
+        if m.metallic == 0:
+            self.note("approximated", f"material '{m.name}': a {source} dielectric is written as uber (Lambert plus "
+                      "GGX with dielectric Fresnel): " + ("4-10% brighter than glTF's (1 - F)-weighted Lambert"
+                      if m.model == "gltf" else "no retro-reflection (up to 15% darker at grazing views)"), "note")
+            return M.CoatedDiffuse(diffuse=m.base_color, specular=1.0, eta=m.eta, model="pbrt-v3-uber",
+                                   roughness=M.Roughness(alpha, alpha), **common)
+        if m.metallic == 1 and isinstance(m.base_color, (int, float, RGB)):
+            self.note("approximated", f"material '{m.name}': a {source} metal is written as metal with the base "
+                      "colour as its normal reflectance (Fresnel of a complex IOR instead of Schlick's)", "note")
+            return M.Conductor(reflectance=m.base_color, roughness=M.Roughness(alpha, alpha), **common)
+        if m.metallic == 1:
+            # A textured reflectance has no eta/k; uber's FresnelDielectric(1,
+            # eta) is 0.996 at every angle for eta 1000, so Ks = base colour is
+            # the metal at normal incidence (without Schlick's rise to 1 at
+            # grazing angles).
+            self.note("approximated", f"material '{m.name}': a textured {source} metal is written as uber with Ks = "
+                      "base colour and a Fresnel of about 1 (no brightening at grazing angles)", "note")
+            return M.CoatedDiffuse(diffuse=0.0, specular=m.base_color, eta=1000.0, model="pbrt-v3-uber",
+                                   roughness=M.Roughness(alpha, alpha), **common)
+        return None
+
+    def _note_v3_disney(self, m: M.Principled) -> None:
+        """pbrt-v3's disney is not Burley's (nor Mitsuba's) principled:
+        disney.cpp multiplies the specular lobe by the base colour and takes
+        the metallic Schlick F0 as mix(R0(eta), c, metallic); a pbrt-v3 scene
+        keeps its own meaning."""
+        if self.scene.source_format.startswith("pbrt") or _is_one(m.base_color):
+            return
+        src = "glTF's metallic-roughness BRDF" if m.model == "gltf" else "Burley's principled BSDF"
+        self.note("approximated", f"material '{m.name}': {src} written as pbrt-v3 disney, whose specular lobe "
+                  "is multiplied by the base colour (pbrt-v3 materials/disney.cpp): darker highlights for "
+                  "coloured and dark bases", "note")
+
     def _principled_v3(self, m: M.Principled) -> list[str]:
         v = self.spectrum
         fl = lambda n, x: v(n, x, kind="float")[0]  # noqa: E731
@@ -387,6 +469,22 @@ class _Writer:
                 fl("flatness", m.flatness), f'"bool thin" {fmt_bool(m.thin, False)}']
 
     # -------------------------------------------------------------- textures
+
+    def float_twin(self, ref) -> None:
+        """pbrt takes a float texture where a colour texture is used as a
+        float (a shape's alpha, a bump, a mix amount, v4's scale; LuxCore
+        scenes/bake and scenes/bump use colour ones) and refuses the other
+        type ("undefined float texture"): such a texture gets a float twin,
+        `<name>-float` (and so do the colour textures it refers to), that
+        `spectrum` writes for a float use. Called before the first use."""
+        import dataclasses
+        t = self.scene.textures.get(ref.name) if isinstance(ref, T.TextureRef) else None
+        if t is None or t.kind == "float" or ref.name in self.floats:
+            return
+        for attr in ("tex", "scale", "tex1", "tex2", "amount"):
+            self.float_twin(getattr(t, attr, None))
+        self.floats[ref.name] = f"{ref.name}-float"
+        self.texture(dataclasses.replace(t, name=self.floats[ref.name], kind="float"))
 
     def spectrum_twins(self) -> None:
         """pbrt-v3's mix `amount` is a spectrum texture (materials/mixmat.cpp
@@ -652,6 +750,7 @@ class _Writer:
         Bezier points only), each segment becomes a cubic Bezier curve (pbrt-v4
         shapes.cpp Curve::Create does the same split) with the segment's end
         widths."""
+        from ...assets import curves as curves_io  # scenes with curves only (start-up time)
         pt = "point3" if self.v4 else "point"
         offsets = curves_io.offsets_of(s.points, s.curve_offsets)
         pts = np.asarray(s.points, np.float64)
@@ -750,7 +849,18 @@ class _Writer:
         em = s.emission
         ps = []
         scale = em.scale
-        le, f = self.spectrum("L", em.radiance, light=True)
+        radiance = em.radiance
+        if isinstance(radiance, T.TextureRef):
+            # pbrt's diffuse area light takes a spectrum (v4: or an image
+            # "filename"), never a texture (lights.cpp DiffuseAreaLight::Create)
+            tex = self.scene.textures.get(radiance.name)
+            if isinstance(tex, T.ConstantTexture):
+                radiance = tex.value
+            else:
+                self.note("dropped", f"area light: pbrt takes no textured emission; texture '{radiance.name}' "
+                          "written as 1")
+                radiance = 1.0
+        le, f = self.spectrum("L", radiance, light=True)
         scale *= f
         ps.append(le)
         if em.two_sided:
@@ -795,12 +905,18 @@ class _Writer:
         elif isinstance(light, L.SpotLight):
             ltype = "spot"
             s, f = self.spectrum("I", light.intensity, light=True)
-            ps += [s, f'"{pt} from" [ 0 0 0 ]', f'"{pt} to" [ 0 0 1 ]',
-                   f'"float coneangle" [ {fmt(light.cone_angle)} ]', f'"float conedeltaangle" [ {fmt(light.cone_delta)} ]']
-            scale *= f
+            cone, delta = light.cone_angle, light.cone_delta
             want = "smoothstep" if self.v4 else "quartic"
-            if light.falloff != want:
-                self.note("approximated", f"spot falloff: {light.falloff} profile written as {self.version}'s {want}", "note")
+            if light.falloff != want and delta > 0:
+                # the cone of pbrt's own profile closest to the source's (passes/spot_profile.py)
+                from ...passes.spot_profile import cone_fit
+                cone, delta, residual = cone_fit(light.falloff, cone, delta, want, keep_power=True)
+                self.note("approximated", f"spot falloff: {light.falloff} profile written as {self.version}'s {want} "
+                          f"of the closest cone: cone {fmt(light.cone_angle)}, delta {fmt(light.cone_delta)} -> "
+                          f"{fmt(cone)}, {fmt(delta)} (the same power, {residual:.1%} rms off)", "note")
+            ps += [s, f'"{pt} from" [ 0 0 0 ]', f'"{pt} to" [ 0 0 1 ]',
+                   f'"float coneangle" [ {fmt(cone)} ]', f'"float conedeltaangle" [ {fmt(delta)} ]']
+            scale *= f
         elif isinstance(light, L.DistantLight):
             ltype = "distant"
             s, f = self.spectrum("L", light.irradiance, light=True)
@@ -1099,8 +1215,20 @@ class _Writer:
     def integrator(self) -> None:
         i = self.scene.options.integrator
         kind = i.kind
-        ps = [f'"integer maxdepth" [ {i.max_depth} ]']
-        v3_kinds = {"path", "volpath", "bdpt", "mlt", "sppm", "whitted", "ao"}
+        depth = i.max_depth
+        if depth < 0:
+            # canonical -1 is unlimited (Mitsuba's default); pbrt has no such value:
+            # pbrt-v3 path/volpath (src/integrators/path.cpp) and pbrt-v4 volpath
+            # (cpu/integrators.cpp) stop when depth >= maxdepth, so -1 would
+            # render only what the camera sees directly. Russian roulette ends paths.
+            depth = 1024
+            self.note("approximated", "unlimited path depth written as maxdepth 1024 (pbrt has no unlimited depth)",
+                      "note")
+        ps = [f'"integer maxdepth" [ {depth} ]']
+        # pbrt-v3 core/api.cpp and pbrt-v4 both name it "ambientocclusion"
+        # (the canonical "ao"); rs_pbrt accepts "ao" too, pbrt-v3 does not.
+        kind = "ambientocclusion" if kind == "ao" else kind
+        v3_kinds = {"path", "volpath", "bdpt", "mlt", "sppm", "whitted", "ambientocclusion"}
         v4_kinds = {"path", "volpath", "bdpt", "mlt", "sppm", "ambientocclusion", "lightpath", "randomwalk",
                     "simplepath", "simplevolpath"}
         if kind == "direct":
@@ -1122,9 +1250,17 @@ class _Writer:
             self.note("approximated", f"integrator '{kind}' is not in pbrt-v4; volpath written")
             kind = "volpath"
         elif not self.v4 and kind not in v3_kinds:
-            alt = {"ambientocclusion": "ao", "simplepath": "path", "simplevolpath": "volpath"}.get(kind, "path")
+            alt = {"simplepath": "path", "simplevolpath": "volpath"}.get(kind, "path")
             self.note("approximated", f"integrator '{kind}' is not in pbrt-v3; {alt} written")
             kind = alt
+        if kind == "volpath" and self.out.renderer == "rs_pbrt" and not self.scene.media:
+            # Without media pbrt-v3's volpath is its path tracer (integrators/
+            # volpath.cpp); rs_pbrt's volpath renders infinite light on diffuse
+            # surfaces about 5x too dark (measured: a floor under an
+            # environment map, 0.046 against 0.246 with path).
+            self.note("approximated", "rs_pbrt: volpath without media written as path (the same estimator "
+                      "in pbrt-v3; rs_pbrt's volpath darkens environment light)", "note")
+            kind = "path"
         for k, v in i.params.items():
             if k == "pbrt-v3:strategy" and i.kind == "direct" and not self.v4:
                 continue  # written above
@@ -1206,8 +1342,15 @@ class _Writer:
         if sc.options.camera.medium:
             self.emit('MediumInterface "" ""')
         self.emit("")
+        self.floats: dict[str, str] = {}
         for t in sc.textures.values():
+            uses = [getattr(t, "amount", None)] + ([t.scale] if self.v4 and isinstance(t, T.ScaleTexture) else [])
+            for ref in uses:
+                self.float_twin(ref)
             self.texture(t)
+        for ref in [sh.alpha for sh in sc.all_shapes()] + [getattr(m, "bump", None) for m in sc.materials.values()] \
+                + [m.amount for m in sc.materials.values() if self.v4 and isinstance(m, M.Mix)]:
+            self.float_twin(ref)
         if not self.v4:
             self.spectrum_twins()
         refs = self.material_refs()
@@ -1370,7 +1513,8 @@ def primitive_mesh(s: S.Shape) -> S.MeshData:
 
 def named_to_rgb(name: str):
     if name.startswith("metal-"):
-        _, metal, part = name.split("-")
+        # Mitsuba's preset names have hyphens too ("metal-a-C-eta")
+        metal, _, part = name[len("metal-"):].rpartition("-")
         data = METAL_RGB.get(metal)
         if data:
             return data[0] if part == "eta" else data[1]

@@ -524,19 +524,13 @@ class _Reader:
             self.diags.add("approximated", f"per-triangle bsdfs of a mesh without material indices: the first "
                            f"of {len(materials)} is used", self.vloc(p, "bsdf"), formats=(FORMAT,))
             return [shape]
+        from ...passes.meshes import triangle_subset
         ids = np.clip(np.asarray(ids, dtype=np.int64), 0, len(materials) - 1)
-        mesh = shape.mesh
-        idx = np.asarray(mesh.indices).reshape(-1, 3)
         parts = []
         for k in np.unique(ids):
-            used, local = np.unique(idx[ids == k].ravel(), return_inverse=True)
-            arrays = {"positions": np.asarray(mesh.positions)[used], "indices": local.reshape(-1, 3)}
-            for key in ("normals", "uvs", "tangents"):
-                v = getattr(mesh, key)
-                if v is not None:
-                    arrays[key] = np.asarray(v)[used]
             name = f"{shape.name}-{int(k)}" if shape.name else ""
-            parts.append(dataclasses.replace(shape, mesh=S.MeshData(**arrays), material=materials[k], name=name))
+            parts.append(dataclasses.replace(shape, mesh=S.MeshData(**triangle_subset(shape.mesh, ids == k)),
+                                             material=materials[k], name=name))
         return parts
 
     def _instances(self, p: JObject, m: np.ndarray, name: str, where) -> None:

@@ -426,9 +426,12 @@ class _Writer:
                          **({"base": d["bsdf"]} if "bsdf" in d else {})}
         self.emission(s, d, True)
         if s.media is not None:
-            if s.media.inside:
+            # only media that were written: Tungsten refuses an unknown name
+            # (mitsuba-data's heterogeneous media are dropped, see medium())
+            written = getattr(self, "written_media", None)
+            if s.media.inside and (written is None or s.media.inside in written):
                 d["int_medium"] = s.media.inside
-            if s.media.outside:
+            if s.media.outside and (written is None or s.media.outside in written):
                 d["ext_medium"] = s.media.outside
         return d
 
@@ -636,7 +639,7 @@ class _Writer:
             if c.lens_radius > 0:
                 d["focus_distance"] = _num(c.focus_distance)
                 d["aperture_size"] = _num(c.lens_radius)
-        if c.medium:
+        if c.medium and c.medium in getattr(self, "written_media", {c.medium}):
             d["medium"] = c.medium
         return d
 
@@ -675,6 +678,7 @@ class _Writer:
         sc = self.scene
         doc: dict = {}
         media = [m for m in (self.medium(n, md) for n, md in sorted(sc.media.items())) if m is not None]
+        self.written_media = {m.get("name") for m in media}
         doc["media"] = media
         bsdf_name = {name: name for name in sc.materials}
         # mixed bsdfs refer to others by name: list them after their parts
