@@ -1815,6 +1815,25 @@ class _Writer:
 
     # ------------------------------------------------------ render options
 
+    def windowed_fov(self, c, film) -> tuple[float, str]:
+        """The x field of view of a pbrt perspective camera with a screen
+        window: pbrt's fov spans screen coordinates -1..1 (cameras.cpp
+        Perspective(fov)), the window gives the film's extent in those, so
+        along x it sees 2 atan(tan(fov/2) (x1 - x0)/2). Exact when the window
+        has the film's aspect and is centred; an off-centre window's shift
+        and a window of another aspect (non-square pixels) are reported."""
+        x0, x1, y0, y1 = c.screen_window
+        t = math.tan(math.radians(c.fov) / 2)  # pbrt's fov: screen units, whatever the film
+        fov_x = math.degrees(2 * math.atan(t * (x1 - x0) / 2))
+        aspect = film.width / film.height
+        if abs((x1 - x0) / (y1 - y0) - aspect) > 1e-4 * aspect:
+            self.note("approximated", f"screen window {c.screen_window} does not have the film's aspect "
+                      "(non-square pixels): written with its x extent")
+        if abs(x0 + x1) > 1e-9 * (x1 - x0) or abs(y0 + y1) > 1e-9 * (y1 - y0):
+            self.note("dropped", "the screen window's offset from the centre is not written (the field of "
+                      "view is)")
+        return fov_x, "x"
+
     def sensor(self) -> El:
         o = self.scene.options
         c, film = o.camera, o.film
@@ -1823,7 +1842,10 @@ class _Writer:
             if c.projection == "realistic":  # its thin-lens equivalent (formats/pbrt/lens.py)
                 self.note("approximated", f"realistic camera written as a {c.fov:.4g} degree thin lens")
             el = self.plugin("sensor", "thinlens" if c.lens_radius > 0 else "perspective")
-            el.add(self.prop("float", "fov", c.fov), self.prop("string", "fov_axis", c.fov_axis))
+            fov, fov_axis = c.fov, c.fov_axis
+            if c.screen_window is not None and c.projection == "perspective":
+                fov, fov_axis = self.windowed_fov(c, film)
+            el.add(self.prop("float", "fov", fov), self.prop("string", "fov_axis", fov_axis))
             if c.lens_radius > 0:
                 focus = c.focus_distance
                 if focus > _FOCUS_AT_INFINITY:
@@ -1868,7 +1890,7 @@ class _Writer:
         if ppo is not None and self.v3 and c.projection == "perspective":
             el.add(self.prop("float", "principal_point_offset_x", ppo[0]),
                    self.prop("float", "principal_point_offset_y", ppo[1]))
-        if c.screen_window is not None and c.projection != "orthographic":
+        if c.screen_window is not None and c.projection not in ("orthographic", "perspective"):
             self.note("dropped", "a screen window is not written (Mitsuba sensors have none)")
         if c.frame_aspect_ratio is not None:
             self.note("dropped", "a frame aspect ratio is not written")
