@@ -112,9 +112,11 @@ def _require_mitsuba():
     pytest.importorskip("mitsuba")
 
 
-# Measured at 64 spp (mean, LuxCore / Mitsuba 3 / rs_pbrt): absorbing
-# 0.0661 / 0.0665 / 0.0655, scattering 0.0874 / 0.0867 / 0.0859, g 0.7
-# 0.0812 / 0.0819 / 0.0810, g -0.7 0.0796 / 0.0813 / 0.0783.
+# Measured at 64 spp (mean, LuxCore / Mitsuba 3 / rs_pbrt) in the pixels the
+# medium changes: absorbing 0.0604 / 0.0609 / 0.0601; g 0.7 0.1083-0.1092 /
+# 0.1141 / 0.1103 (LuxCore varies from run to run: its threads). LuxCore's
+# phase function is Schlick's, not Henyey-Greenstein (docs/format-notes.md), which
+# with g != 0 leaves LuxCore 4.3-5.1% below Mitsuba: 7% there, 5% elsewhere.
 @pytest.mark.render
 @pytest.mark.parametrize("sigma_a, sigma_s, g, scale", [(1.0, 0.0, 0.0, 1.0), (0.0, 1.0, 0.0, 2.0),
                                                         (0.0, 2.0, 0.7, 1.0), (0.0, 2.0, -0.7, 1.0)],
@@ -131,7 +133,7 @@ def test_medium_box_under_an_area_light_renders_alike_in_luxcore_mitsuba_and_rs_
     for where in (changed, ~changed):
         mean = {k: float(v[where].mean()) for k, v in images.items()}
         print(mean, "without the medium", float(clear[where].mean()))
-        assert abs(mean["luxcore"] / mean["mitsuba-3"] - 1) <= 0.05
+        assert abs(mean["luxcore"] / mean["mitsuba-3"] - 1) <= (0.07 if g else 0.05)
         assert abs(mean["pbrt-v3"] / mean["mitsuba-3"] - 1) <= 0.05
 
 
