@@ -19,6 +19,11 @@ import numpy as np
 
 from .modelclass import dataclass  # dataclasses.dataclass, cheaper to create (see modelclass.py)
 
+# The largest thin-lens focus distance writers write: as good as infinity, and
+# far from where the renderers' float arithmetic overflows (Mitsuba 3 and
+# LuxCore give NaN rays from about 1e19-1e20; LuxRender v1's default is 1e30).
+FOCUS_AT_INFINITY = 1e15
+
 
 @dataclass
 class Camera:

@@ -31,6 +31,7 @@ from ...scene import media as V
 from ...scene import shapes as S
 from ...scene import textures as T
 from ...scene.scene import Scene
+from ...scene.camera import FOCUS_AT_INFINITY
 from ...scene.spectra import RGB, Blackbody, NamedSpectrum, SampledSpectrum, blackbody_rgb
 from ..pbrt.spectra_data import GLASS_ETA
 from ..pbrt.write import fmt_array, primitive_mesh
@@ -39,10 +40,6 @@ from . import densitygrid as dg
 from . import semantics as sem
 
 FMT = ("luxcore",)
-# The largest thin-lens focus distance written: as good as infinity, far from
-# where LuxCore's float arithmetic overflows (also used for LuxRender v1 files,
-# which LuxCore's ParseLXS turns into the same camera).
-FOCUS_AT_INFINITY = 1e15
 
 
 def num(x: float) -> str:
@@ -622,26 +619,30 @@ class _Writer:
                   "stack's normal-incidence reflectance (the coat's own highlight is lost)")
         self.conductor(pre, base, what)
 
+    def metal_of_reflectance(self, pre: str, reflectance: str) -> None:
+        """metal2 with n = 1 and k = fresnelapproxk(r) = 2 sqrt(r / (1 - r)):
+        exactly r at normal incidence (pbrt-v4's conductor reflectance,
+        materials.h; glTF's metals). A fresnelcolor texture would take n =
+        (1 + sqrt r) / (1 - sqrt r) and that k both (slg/textures/fresnel/
+        fresnelcolor.cpp, fresneltexture.cpp): F0 0.357 for 0.3 (measured:
+        tests/test_principled_agreement.py, tests/test_luxcore_fresnel.py).
+        `reflectance` is the written value; the roughness is the caller's."""
+        tex = f"{pre[len('scene.materials.'):-1]}__k"
+        # here, not before the textures: its input may be one (LuxCore
+        # defines textures in the order their names first appear)
+        self.put(f"scene.textures.{tex}.type", '"fresnelapproxk"')
+        self.put(f"scene.textures.{tex}.texture", reflectance)
+        self.put(pre + "type", '"metal2"')
+        self.put(pre + "n", "1")
+        self.put(pre + "k", tex)
+
     def conductor(self, pre: str, mat: M.Conductor, what: str) -> None:
         if mat.reflectance is not None:
             if mat.roughness.is_smooth:
                 self.put(pre + "type", '"mirror"')
                 self.put(pre + "kr", self.value(mat.reflectance, what, "1"))
                 return
-            # metal2 with n = 1 and k = fresnelapproxk(r) = 2 sqrt(r / (1 - r)):
-            # exactly r at normal incidence, as pbrt-v4's conductor reflectance
-            # (materials.h) and the Mitsuba writer. A fresnelcolor texture
-            # would take n = (1 + sqrt r) / (1 - sqrt r) and that k both
-            # (slg/textures/fresnel/fresnelcolor.cpp): F0 0.357 for 0.3
-            # (tests/test_principled_agreement.py measured it on metals).
-            tex = f"{pre[len('scene.materials.'):-1]}__k"
-            # here, not before the textures: its input may be one (LuxCore
-            # defines textures in the order their names first appear)
-            self.put(f"scene.textures.{tex}.type", '"fresnelapproxk"')
-            self.put(f"scene.textures.{tex}.texture", self.value(mat.reflectance, what, '1'))
-            self.put(pre + "type", '"metal2"')
-            self.put(pre + "n", "1")
-            self.put(pre + "k", tex)
+            self.metal_of_reflectance(pre, self.value(mat.reflectance, what, '1'))
             self.roughness(pre, mat.roughness, what)
             return
         self.put(pre + "type", '"metal2"')
@@ -712,18 +713,7 @@ class _Writer:
         if not _is_zero(metallic):
             metal = pre if "dielectric" not in parts else f"scene.materials.{base}__metal."
             alpha = self.squared(mat.roughness, what)
-            # n = 1 and k = fresnelapproxk(base) = 2 sqrt(r / (1 - r)) reflect
-            # exactly the base colour at normal incidence; fresnelcolor does
-            # not: it takes both n = (1 + sqrt r) / (1 - sqrt r) and that k
-            # (slg/textures/fresnel/fresnelcolor.cpp, fresneltexture.cpp), so
-            # its F0 is 0.357 for 0.3 (measured: a 0.3 channel 1.15x of glTF's
-            # Schlick metal; this: tests/test_principled_agreement.py).
-            tex = f"{metal[len('scene.materials.'):-1]}__k"
-            self.put(f"scene.textures.{tex}.type", '"fresnelapproxk"')  # after the textures it uses
-            self.put(f"scene.textures.{tex}.texture", self.value(mat.base_color, what, '0.5'))
-            self.put(metal + "type", '"metal2"')
-            self.put(metal + "n", "1")
-            self.put(metal + "k", tex)
+            self.metal_of_reflectance(metal, self.value(mat.base_color, what, '0.5'))
             self.put(metal + "uroughness", alpha)
             self.put(metal + "vroughness", alpha)
             parts["metal"] = metal

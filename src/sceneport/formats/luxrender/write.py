@@ -173,7 +173,7 @@ class _Writer:
             # Focus at infinity: LuxRender's default 1e30 is fine in LuxRender
             # (cameras/perspective.cpp divides by it), but ParseLXS hands it to
             # LuxCore, whose thin lens overflows (black image, measured).
-            from ..luxcore.write import FOCUS_AT_INFINITY
+            from ...scene.camera import FOCUS_AT_INFINITY
             ps.append(f'"float focaldistance" [{fmt(min(c.focus_distance, FOCUS_AT_INFINITY))}]')
         elif c.focus_distance not in (1e6, 1e30) and ctype != "environment":
             ps.append(f'"float focaldistance" [{fmt(c.focus_distance)}]')

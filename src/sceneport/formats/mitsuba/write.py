@@ -36,6 +36,7 @@ from ...scene import materials as M
 from ...scene import media as MD
 from ...scene import shapes as S
 from ...scene import textures as T
+from ...scene.camera import FOCUS_AT_INFINITY
 from ...scene.scene import Scene
 from ...scene.spectra import (RGB, Blackbody, NamedSpectrum, SampledSpectrum, blackbody_peak_over_luminance,
                                blackbody_rgb, sampled_luminance)
@@ -45,9 +46,6 @@ from ..pbrt.spectra_data import GLASS_ETA, METAL_RGB
 # (FORMAT-FACTS "Environment maps": p = (-m.z, m.x, m.y)); Mitsuba to_world = T . A.
 ENV_A = np.array([[0, 0, -1, 0], [1, 0, 0, 0], [0, 1, 0, 0], [0, 0, 0, 1]], dtype=np.float64)
 CAMERA_MIRROR = np.diag([-1.0, 1.0, 1.0, 1.0])
-# The largest thin-lens focus distance written: as good as infinity, and far
-# from where Mitsuba's float arithmetic overflows (measured: NaN rays from 1e20).
-_FOCUS_AT_INFINITY = 1e15
 
 # Conductor presets both versions know (mitsuba3 src/render/ior.h via
 # complex_ior_from_file and resources/data/ior/*.spd; mitsuba 0.6 data/ior).
@@ -1848,13 +1846,13 @@ class _Writer:
             el.add(self.prop("float", "fov", fov), self.prop("string", "fov_axis", fov_axis))
             if c.lens_radius > 0:
                 focus = c.focus_distance
-                if focus > _FOCUS_AT_INFINITY:
+                if focus > FOCUS_AT_INFINITY:
                     # mitsuba3 src/sensors/thinlens.cpp squares the focus point in
                     # float: beyond ~1e19 every ray is NaN and the image black
                     # (LuxRender's default focaldistance is 1e30).
-                    self.note("approximated", f"focus distance {focus:.3g} written as {_FOCUS_AT_INFINITY:.0e} "
+                    self.note("approximated", f"focus distance {focus:.3g} written as {FOCUS_AT_INFINITY:.0e} "
                               "(Mitsuba's thin lens overflows beyond about 1e19)", "note")
-                    focus = _FOCUS_AT_INFINITY
+                    focus = FOCUS_AT_INFINITY
                 el.add(self.prop("float", "aperture_radius", c.lens_radius),
                        self.prop("float", "focus_distance", focus))
             elif c.focus_distance != 1e6:
