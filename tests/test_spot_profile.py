@@ -225,3 +225,16 @@ def test_a_luxcore_mappoint_carries_the_profile_exactly(profile, tmp_path):
     print(f"LuxCore mappoint {profile}: mean {img.mean() / exact.mean():.4f}x, per pixel {err:.4f}")
     assert abs(img.mean() / exact.mean() - 1) < 0.01
     assert err < 0.02
+
+
+def test_a_luxcore_spot_read_says_its_one_over_cos_is_not_kept(tmp_path):
+    """LuxCore's spot emits I falloff / cos(theta) (slg/lights/spotlight.cpp,
+    measured in tests/test_spotfog.py); the canonical spot has no 1/cos, so
+    reading one says what other renderers will show (30 degrees: 13%)."""
+    (tmp_path / "s.scn").write_text('scene.camera.lookat.orig = 0 0 5\nscene.camera.lookat.target = 0 0 0\n'
+                                    'scene.camera.up = 0 1 0\nscene.lights.l.type = "spot"\n'
+                                    'scene.lights.l.coneangle = 30\n')
+    (tmp_path / "s.cfg").write_text('scene.file = "s.scn"\n')
+    scene = sceneport.read(str(tmp_path / "s.cfg"))
+    notes = [d for d in scene.diagnostics if d.code == "approximated" and "cos(angle)" in d.message]
+    assert len(notes) == 1 and "13% darker" in notes[0].message and notes[0].loc.line == 4, notes

@@ -1414,6 +1414,13 @@ class _Reader:
                 light = L.SpotLight(intensity=value, transform=_look_along(pos, target),
                                     cone_angle=self.float(pre + "coneangle", 30.0),
                                     cone_delta=self.float(pre + "conedeltaangle", 5.0), falloff="quartic")
+                # measured (tests/test_spotfog.py): LuxCore's spot emits I falloff / cos(theta)
+                # (slg/lights/spotlight.cpp), the canonical one pbrt's I falloff
+                cone = math.radians(light.cone_angle)
+                self.diags.add("approximated", f"light '{name}': LuxCore's spot emits intensity x falloff / "
+                               "cos(angle); it is kept as pbrt's spot, so other renderers show its cone up to "
+                               f"{100 * (1 - math.cos(cone)):.0f}% darker toward the edge", self.loc(pre + "type"),
+                               "note", FMT)
             else:
                 # `direction` is where the light travels (slg/lights/distantlight.cpp)
                 d = self.vec3(pre + "direction", (0.0, 0.0, 1.0))
